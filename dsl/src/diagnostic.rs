@@ -1,0 +1,186 @@
+//! Errors that point into a model file, rendered with file, line, column and a caret.
+//!
+//! Every stage of the compiler reports problems as [`Diagnostic`]s and collects as many
+//! as it can before giving up, so a user sees all problems at once. The rendering is
+//! plain text in the style of rustc, stable enough to snapshot in tests.
+
+use crate::span::{SourceFile, Span};
+use std::fmt::Write;
+
+/// What kind of problem a diagnostic reports; tests match on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    Syntax,
+    UnknownName,
+    Duplicate,
+    Location,
+    Rank,
+    Role,
+    Cycle,
+    Arity,
+    Invalid,
+}
+
+/// A label on a second span, e.g. where a name was first defined.
+#[derive(Clone, Debug)]
+pub struct Note {
+    pub span: Span,
+    pub message: String,
+}
+
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub kind: ErrorKind,
+    pub message: String,
+    pub span: Span,
+    /// Short text under the caret.
+    pub label: String,
+    pub notes: Vec<Note>,
+    /// Advice on how to fix it, printed after the snippet.
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn new(kind: ErrorKind, span: Span, message: impl Into<String>) -> Self {
+        Diagnostic {
+            kind,
+            message: message.into(),
+            span,
+            label: String::new(),
+            notes: Vec::new(),
+            help: None,
+        }
+    }
+
+    pub fn label(mut self, label: impl Into<String>) -> Self {
+        self.label = label.into();
+        self
+    }
+
+    pub fn note(mut self, span: Span, message: impl Into<String>) -> Self {
+        self.notes.push(Note {
+            span,
+            message: message.into(),
+        });
+        self
+    }
+
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// Renders the diagnostic against its source file.
+    pub fn render(&self, file: &SourceFile) -> String {
+        let mut out = String::new();
+        let (line, col) = file.line_col(self.span.start);
+        let gutter = " ".repeat(
+            line.max(
+                self.notes
+                    .iter()
+                    .map(|n| file.line_col(n.span.start).0)
+                    .max()
+                    .unwrap_or(0),
+            )
+            .to_string()
+            .len(),
+        );
+        let _ = writeln!(out, "error: {}", self.message);
+        let _ = writeln!(out, "{gutter}--> {}:{line}:{col}", file.name);
+        render_snippet(&mut out, file, &gutter, self.span, '^', &self.label);
+        for note in &self.notes {
+            let (nl, nc) = file.line_col(note.span.start);
+            let _ = writeln!(out, "{gutter}::: {}:{nl}:{nc}", file.name);
+            render_snippet(&mut out, file, &gutter, note.span, '-', &note.message);
+        }
+        if let Some(help) = &self.help {
+            let _ = writeln!(out, "{gutter} = help: {help}");
+        }
+        out
+    }
+}
+
+fn render_snippet(
+    out: &mut String,
+    file: &SourceFile,
+    gutter: &str,
+    span: Span,
+    mark: char,
+    label: &str,
+) {
+    let (line, col) = file.line_col(span.start);
+    let text = file.line_text(line);
+    // Carets cover the span on its first line (at least one).
+    let (end_line, end_col) = file.line_col(span.end);
+    let width = if end_line == line {
+        end_col.saturating_sub(col).max(1)
+    } else {
+        (text.chars().count() + 1).saturating_sub(col).max(1)
+    };
+    let _ = writeln!(out, "{gutter} |");
+    let _ = writeln!(out, "{line:>w$} | {text}", w = gutter.len());
+    let pad = " ".repeat(col - 1);
+    let marks: String = std::iter::repeat_n(mark, width).collect();
+    if label.is_empty() {
+        let _ = writeln!(out, "{gutter} | {pad}{marks}");
+    } else {
+        let _ = writeln!(out, "{gutter} | {pad}{marks} {label}");
+    }
+}
+
+/// All diagnostics of one compilation, rendered together.
+#[derive(Clone, Debug)]
+pub struct Diagnostics {
+    pub file: SourceFile,
+    pub errors: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        for (k, e) in self.errors.iter().enumerate() {
+            if k > 0 {
+                out.push('\n');
+            }
+            out.push_str(&e.render(&self.file));
+        }
+        if self.errors.len() > 1 {
+            let _ = writeln!(out, "\n{} errors in {}", self.errors.len(), self.file.name);
+        }
+        out
+    }
+
+    pub fn kinds(&self) -> Vec<ErrorKind> {
+        self.errors.iter().map(|e| e.kind).collect()
+    }
+}
+
+impl std::fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.render())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renders_file_line_column_and_caret() {
+        let file = SourceFile::new("m.pf", "model m\nlet a = bb + 1\n");
+        let start = file.text.find("bb").unwrap();
+        let d = Diagnostic::new(
+            ErrorKind::UnknownName,
+            Span::new(start, start + 2),
+            "unknown name `bb`",
+        )
+        .label("not declared");
+        let text = d.render(&file);
+        assert_eq!(
+            text,
+            "error: unknown name `bb`\n --> m.pf:2:9\n  |\n2 | let a = bb + 1\n  |         ^^ not declared\n"
+        );
+    }
+}

@@ -1,0 +1,739 @@
+//! Hash-consed expression arenas, shared by the symbolic and the stencil stage.
+//!
+//! An [`Arena<L>`] stores scalar expression nodes; `L` is the stage's own leaf type
+//! ([`crate::sym::SymLeaf`] before locations are placed, [`crate::stencil::Access`]
+//! after), so a handle of one stage cannot be used in the other. Nodes are interned:
+//! building the same node twice returns the same [`Id`], which is common-subexpression
+//! elimination for free. The constructors simplify as they build (constant folding,
+//! neutral elements, small integer powers), so every expression in an arena is already
+//! in simplified form. Spans live in a side table parallel to the nodes.
+
+use crate::span::Span;
+use std::collections::HashMap;
+use std::fmt;
+use std::hash::Hash;
+use std::marker::PhantomData;
+
+/// Handle of a node in an [`Arena<L>`].
+pub struct Id<L>(u32, PhantomData<fn() -> L>);
+
+impl<L> Id<L> {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+impl<L> Clone for Id<L> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<L> Copy for Id<L> {}
+impl<L> PartialEq for Id<L> {
+    fn eq(&self, o: &Self) -> bool {
+        self.0 == o.0
+    }
+}
+impl<L> Eq for Id<L> {}
+impl<L> Hash for Id<L> {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.0.hash(h)
+    }
+}
+impl<L> PartialOrd for Id<L> {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl<L> Ord for Id<L> {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.cmp(&o.0)
+    }
+}
+impl<L> fmt::Debug for Id<L> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "%{}", self.0)
+    }
+}
+
+/// An `f64` compared and hashed by its bits, so numbers can be interned.
+#[derive(Clone, Copy, Debug)]
+pub struct Num(pub f64);
+impl PartialEq for Num {
+    fn eq(&self, o: &Self) -> bool {
+        self.0.to_bits() == o.0.to_bits()
+    }
+}
+impl Eq for Num {}
+impl Hash for Num {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.0.to_bits().hash(h)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+impl BinOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinOp::Add => "+",
+            BinOp::Sub => "-",
+            BinOp::Mul => "*",
+            BinOp::Div => "/",
+        }
+    }
+
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            BinOp::Add => a + b,
+            BinOp::Sub => a - b,
+            BinOp::Mul => a * b,
+            BinOp::Div => a / b,
+        }
+    }
+}
+
+/// Pointwise builtin functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func {
+    Tanh,
+    Exp,
+    Log,
+    Sqrt,
+    Abs,
+    Sin,
+    Cos,
+    Min,
+    Max,
+}
+
+impl Func {
+    pub fn from_name(name: &str) -> Option<Func> {
+        Some(match name {
+            "tanh" => Func::Tanh,
+            "exp" => Func::Exp,
+            "log" => Func::Log,
+            "sqrt" => Func::Sqrt,
+            "abs" => Func::Abs,
+            "sin" => Func::Sin,
+            "cos" => Func::Cos,
+            "min" => Func::Min,
+            "max" => Func::Max,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Tanh => "tanh",
+            Func::Exp => "exp",
+            Func::Log => "log",
+            Func::Sqrt => "sqrt",
+            Func::Abs => "abs",
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Min => "min",
+            Func::Max => "max",
+        }
+    }
+
+    pub fn arity(self) -> usize {
+        match self {
+            Func::Min | Func::Max => 2,
+            _ => 1,
+        }
+    }
+
+    /// The function on `f64`, exactly as the generated code computes it for `f64`.
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Func::Tanh => a.tanh(),
+            Func::Exp => a.exp(),
+            Func::Log => a.ln(),
+            Func::Sqrt => a.sqrt(),
+            Func::Abs => a.abs(),
+            Func::Sin => a.sin(),
+            Func::Cos => a.cos(),
+            Func::Min => a.min(b),
+            Func::Max => a.max(b),
+        }
+    }
+}
+
+/// A compile-time switch condition: `switch` or `not switch`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Cond {
+    pub switch: u32,
+    pub negated: bool,
+}
+
+impl Cond {
+    pub fn holds(self, switches: &[bool]) -> bool {
+        switches[self.switch as usize] != self.negated
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Node<L> {
+    Num(Num),
+    /// A runtime parameter by index.
+    Param(u32),
+    /// Grid spacing along an axis (0 = x, 1 = y).
+    Spacing(u8),
+    /// The time `t` at the start of the step.
+    Time,
+    Neg(Id<L>),
+    Bin(BinOp, Id<L>, Id<L>),
+    Pow(Id<L>, Id<L>),
+    Call(Func, Vec<Id<L>>),
+    /// `if cond then a else b`, decided at compile time by a switch.
+    Select(Cond, Id<L>, Id<L>),
+    Leaf(L),
+}
+
+impl<L> Node<L> {
+    /// Child handles in evaluation order.
+    pub fn children(&self) -> Vec<Id<L>> {
+        match self {
+            Node::Neg(a) => vec![*a],
+            Node::Bin(_, a, b) | Node::Pow(a, b) | Node::Select(_, a, b) => vec![*a, *b],
+            Node::Call(_, args) => args.clone(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+pub struct Arena<L> {
+    nodes: Vec<Node<L>>,
+    spans: Vec<Span>,
+    interned: HashMap<Node<L>, Id<L>>,
+    /// Span given to nodes built from now on.
+    pub current_span: Span,
+}
+
+impl<L: Clone + Eq + Hash> Default for Arena<L> {
+    fn default() -> Self {
+        Arena {
+            nodes: Vec::new(),
+            spans: Vec::new(),
+            interned: HashMap::new(),
+            current_span: Span::default(),
+        }
+    }
+}
+
+impl<L: Clone + Eq + Hash> Arena<L> {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn node(&self, id: Id<L>) -> &Node<L> {
+        &self.nodes[id.index()]
+    }
+
+    pub fn span(&self, id: Id<L>) -> Span {
+        self.spans[id.index()]
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Interns a node as it is, without simplifying.
+    pub fn intern(&mut self, node: Node<L>) -> Id<L> {
+        if let Some(&id) = self.interned.get(&node) {
+            return id;
+        }
+        let id = Id(self.nodes.len() as u32, PhantomData);
+        self.nodes.push(node.clone());
+        self.spans.push(self.current_span);
+        self.interned.insert(node, id);
+        id
+    }
+
+    /// Runs `f` with nodes it builds attributed to `span`.
+    pub fn with_span<R>(&mut self, span: Span, f: impl FnOnce(&mut Self) -> R) -> R {
+        let saved = std::mem::replace(&mut self.current_span, span);
+        let r = f(self);
+        self.current_span = saved;
+        r
+    }
+
+    pub fn num(&mut self, v: f64) -> Id<L> {
+        // -0.0 and 0.0 are the same number to a model.
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.intern(Node::Num(Num(v)))
+    }
+
+    pub fn param(&mut self, index: u32) -> Id<L> {
+        self.intern(Node::Param(index))
+    }
+
+    pub fn spacing(&mut self, axis: u8) -> Id<L> {
+        self.intern(Node::Spacing(axis))
+    }
+
+    pub fn time(&mut self) -> Id<L> {
+        self.intern(Node::Time)
+    }
+
+    pub fn leaf(&mut self, leaf: L) -> Id<L> {
+        self.intern(Node::Leaf(leaf))
+    }
+
+    pub fn as_num(&self, id: Id<L>) -> Option<f64> {
+        match self.node(id) {
+            Node::Num(n) => Some(n.0),
+            _ => None,
+        }
+    }
+
+    pub fn is_num(&self, id: Id<L>, v: f64) -> bool {
+        self.as_num(id) == Some(v)
+    }
+
+    pub fn neg(&mut self, a: Id<L>) -> Id<L> {
+        match self.node(a) {
+            Node::Num(n) => {
+                let v = -n.0;
+                self.num(v)
+            }
+            Node::Neg(inner) => *inner,
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    pub fn bin(&mut self, op: BinOp, a: Id<L>, b: Id<L>) -> Id<L> {
+        if let (Some(x), Some(y)) = (self.as_num(a), self.as_num(b)) {
+            return self.num(op.apply(x, y));
+        }
+        match op {
+            BinOp::Add => {
+                if self.is_num(a, 0.0) {
+                    return b;
+                }
+                if self.is_num(b, 0.0) {
+                    return a;
+                }
+                if let Node::Neg(nb) = *self.node(b) {
+                    return self.bin(BinOp::Sub, a, nb);
+                }
+                if let Node::Neg(na) = *self.node(a) {
+                    return self.bin(BinOp::Sub, b, na);
+                }
+            }
+            BinOp::Sub => {
+                if self.is_num(b, 0.0) {
+                    return a;
+                }
+                if self.is_num(a, 0.0) {
+                    return self.neg(b);
+                }
+                if a == b {
+                    return self.num(0.0);
+                }
+                if let Node::Neg(nb) = *self.node(b) {
+                    return self.bin(BinOp::Add, a, nb);
+                }
+            }
+            BinOp::Mul => {
+                if self.is_num(a, 0.0) || self.is_num(b, 0.0) {
+                    return self.num(0.0);
+                }
+                if self.is_num(a, 1.0) {
+                    return b;
+                }
+                if self.is_num(b, 1.0) {
+                    return a;
+                }
+                if self.is_num(a, -1.0) {
+                    return self.neg(b);
+                }
+                if self.is_num(b, -1.0) {
+                    return self.neg(a);
+                }
+                // Fold a product of numbers into one: 2 * (3 * x) = 6 * x.
+                if let (Some(x), Node::Bin(BinOp::Mul, c, d)) =
+                    (self.as_num(a), self.node(b).clone())
+                    && let Some(y) = self.as_num(c)
+                {
+                    let k = self.num(x * y);
+                    return self.bin(BinOp::Mul, k, d);
+                }
+                // Keep numbers on the left: x * 2 = 2 * x.
+                if self.as_num(b).is_some() {
+                    return self.bin(BinOp::Mul, b, a);
+                }
+            }
+            BinOp::Div => {
+                if self.is_num(b, 1.0) {
+                    return a;
+                }
+                if self.is_num(a, 0.0) {
+                    return self.num(0.0);
+                }
+            }
+        }
+        self.intern(Node::Bin(op, a, b))
+    }
+
+    pub fn add(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        self.bin(BinOp::Add, a, b)
+    }
+    pub fn sub(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        self.bin(BinOp::Sub, a, b)
+    }
+    pub fn mul(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        self.bin(BinOp::Mul, a, b)
+    }
+    pub fn div(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        self.bin(BinOp::Div, a, b)
+    }
+
+    /// Sum of several terms, left to right.
+    pub fn sum(&mut self, terms: &[Id<L>]) -> Id<L> {
+        let mut acc = self.num(0.0);
+        for &t in terms {
+            acc = self.add(acc, t);
+        }
+        acc
+    }
+
+    /// `0.5 * (a + b)`, the two-point average of the staggered scheme.
+    pub fn average(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        let half = self.num(0.5);
+        let s = self.add(a, b);
+        self.mul(half, s)
+    }
+
+    /// `a ^ b`; small integer powers become products, so that the generated code and
+    /// the interpreter multiply in the same order.
+    pub fn pow(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
+        if let (Some(x), Some(y)) = (self.as_num(a), self.as_num(b)) {
+            return self.num(x.powf(y));
+        }
+        if let Some(n) = self.as_num(b) {
+            if n == 0.0 {
+                return self.num(1.0);
+            }
+            if n == 1.0 {
+                return a;
+            }
+            if n == 2.0 {
+                return self.mul(a, a);
+            }
+            if n == 3.0 {
+                let sq = self.mul(a, a);
+                return self.mul(sq, a);
+            }
+            if n == 4.0 {
+                let sq = self.mul(a, a);
+                return self.mul(sq, sq);
+            }
+            if n == -1.0 {
+                let one = self.num(1.0);
+                return self.div(one, a);
+            }
+            if n == 0.5 {
+                return self.call(Func::Sqrt, vec![a]);
+            }
+        }
+        self.intern(Node::Pow(a, b))
+    }
+
+    pub fn call(&mut self, f: Func, args: Vec<Id<L>>) -> Id<L> {
+        if args.iter().all(|&a| self.as_num(a).is_some()) {
+            let x = self.as_num(args[0]).unwrap_or(0.0);
+            let y = args.get(1).and_then(|&b| self.as_num(b)).unwrap_or(0.0);
+            return self.num(f.apply(x, y));
+        }
+        self.intern(Node::Call(f, args))
+    }
+
+    pub fn select(&mut self, cond: Cond, a: Id<L>, b: Id<L>) -> Id<L> {
+        if a == b {
+            return a;
+        }
+        self.intern(Node::Select(cond, a, b))
+    }
+
+    /// Rebuilds `id` with a new leaf mapping (through the simplifying constructors).
+    pub fn map_leaves<M: Clone + Eq + Hash>(
+        &self,
+        id: Id<L>,
+        target: &mut Arena<M>,
+        memo: &mut HashMap<Id<L>, Id<M>>,
+        leaf: &mut dyn FnMut(&L, &mut Arena<M>) -> Id<M>,
+    ) -> Id<M> {
+        if let Some(&m) = memo.get(&id) {
+            return m;
+        }
+        let span = self.span(id);
+        let saved = std::mem::replace(&mut target.current_span, span);
+        let out = match self.node(id).clone() {
+            Node::Num(n) => target.num(n.0),
+            Node::Param(p) => target.param(p),
+            Node::Spacing(a) => target.spacing(a),
+            Node::Time => target.time(),
+            Node::Neg(a) => {
+                let a = self.map_leaves(a, target, memo, leaf);
+                target.neg(a)
+            }
+            Node::Bin(op, a, b) => {
+                let a = self.map_leaves(a, target, memo, leaf);
+                let b = self.map_leaves(b, target, memo, leaf);
+                target.bin(op, a, b)
+            }
+            Node::Pow(a, b) => {
+                let a = self.map_leaves(a, target, memo, leaf);
+                let b = self.map_leaves(b, target, memo, leaf);
+                target.pow(a, b)
+            }
+            Node::Call(f, args) => {
+                let args = args
+                    .into_iter()
+                    .map(|a| self.map_leaves(a, target, memo, leaf))
+                    .collect();
+                target.call(f, args)
+            }
+            Node::Select(c, a, b) => {
+                let a = self.map_leaves(a, target, memo, leaf);
+                let b = self.map_leaves(b, target, memo, leaf);
+                target.select(c, a, b)
+            }
+            Node::Leaf(l) => leaf(&l, target),
+        };
+        target.current_span = saved;
+        memo.insert(id, out);
+        out
+    }
+
+    /// Whether any leaf under `id` satisfies `pred`.
+    pub fn any_leaf(&self, id: Id<L>, pred: &mut dyn FnMut(&L) -> bool) -> bool {
+        let mut stack = vec![id];
+        let mut seen = std::collections::HashSet::new();
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            match self.node(n) {
+                Node::Leaf(l) => {
+                    if pred(l) {
+                        return true;
+                    }
+                }
+                other => stack.extend(other.children()),
+            }
+        }
+        false
+    }
+
+    /// Nodes reachable from `roots`, children before parents.
+    pub fn post_order(&self, roots: &[Id<L>]) -> Vec<Id<L>> {
+        let mut out = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for &r in roots {
+            self.post_order_from(r, &mut seen, &mut out);
+        }
+        out
+    }
+
+    fn post_order_from(
+        &self,
+        id: Id<L>,
+        seen: &mut std::collections::HashSet<Id<L>>,
+        out: &mut Vec<Id<L>>,
+    ) {
+        if seen.contains(&id) {
+            return;
+        }
+        // Iterative to stay safe on deep expressions.
+        let mut stack = vec![(id, false)];
+        while let Some((n, expanded)) = stack.pop() {
+            if seen.contains(&n) {
+                continue;
+            }
+            if expanded {
+                seen.insert(n);
+                out.push(n);
+            } else {
+                stack.push((n, true));
+                for c in self.node(n).children().into_iter().rev() {
+                    if !seen.contains(&c) {
+                        stack.push((c, false));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// How leaves and parameters print; each stage supplies its own.
+pub trait Names<L> {
+    fn leaf(&self, leaf: &L, out: &mut String);
+    fn param(&self, index: u32) -> String;
+    fn switch(&self, index: u32) -> String;
+}
+
+fn precedence<L>(node: &Node<L>) -> u8 {
+    match node {
+        Node::Bin(BinOp::Add | BinOp::Sub, ..) => 1,
+        Node::Bin(BinOp::Mul | BinOp::Div, ..) => 2,
+        Node::Neg(_) => 3,
+        Node::Pow(..) => 4,
+        Node::Num(n) if n.0 < 0.0 => 3,
+        _ => 5,
+    }
+}
+
+impl<L: Clone + Eq + Hash> Arena<L> {
+    /// Prints an expression with the fewest parentheses that keep its tree.
+    pub fn display(&self, id: Id<L>, names: &dyn Names<L>) -> String {
+        let mut out = String::new();
+        self.write(id, names, &mut out);
+        out
+    }
+
+    fn write_child(&self, id: Id<L>, min: u8, names: &dyn Names<L>, out: &mut String) {
+        if precedence(self.node(id)) < min {
+            out.push('(');
+            self.write(id, names, out);
+            out.push(')');
+        } else {
+            self.write(id, names, out);
+        }
+    }
+
+    fn write(&self, id: Id<L>, names: &dyn Names<L>, out: &mut String) {
+        match self.node(id) {
+            Node::Num(n) => out.push_str(&format_number(n.0)),
+            Node::Param(p) => out.push_str(&names.param(*p)),
+            Node::Spacing(a) => out.push_str(if *a == 0 { "dx" } else { "dy" }),
+            Node::Time => out.push('t'),
+            Node::Neg(a) => {
+                out.push('-');
+                self.write_child(*a, 4, names, out);
+            }
+            Node::Bin(op, a, b) => {
+                let p = precedence(self.node(id));
+                self.write_child(*a, p, names, out);
+                out.push(' ');
+                out.push_str(op.symbol());
+                out.push(' ');
+                // Right operands of - and / need brackets at equal precedence.
+                self.write_child(*b, p + 1, names, out);
+            }
+            Node::Pow(a, b) => {
+                self.write_child(*a, 5, names, out);
+                out.push('^');
+                self.write_child(*b, 5, names, out);
+            }
+            Node::Call(f, args) => {
+                out.push_str(f.name());
+                out.push('(');
+                for (k, a) in args.iter().enumerate() {
+                    if k > 0 {
+                        out.push_str(", ");
+                    }
+                    self.write(*a, names, out);
+                }
+                out.push(')');
+            }
+            Node::Select(c, a, b) => {
+                out.push_str("(if ");
+                if c.negated {
+                    out.push_str("not ");
+                }
+                out.push_str(&names.switch(c.switch));
+                out.push_str(" then ");
+                self.write(*a, names, out);
+                out.push_str(" else ");
+                self.write(*b, names, out);
+                out.push(')');
+            }
+            Node::Leaf(l) => names.leaf(l, out),
+        }
+    }
+}
+
+/// Shortest text that reads back as the same `f64`.
+pub fn format_number(v: f64) -> String {
+    if v.is_finite() && v == v.trunc() && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:?}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Clone, PartialEq, Eq, Hash, Debug)]
+    struct X(&'static str);
+    struct N;
+    impl Names<X> for N {
+        fn leaf(&self, l: &X, out: &mut String) {
+            out.push_str(l.0)
+        }
+        fn param(&self, i: u32) -> String {
+            format!("p{i}")
+        }
+        fn switch(&self, i: u32) -> String {
+            format!("s{i}")
+        }
+    }
+
+    #[test]
+    fn same_node_is_interned_once() {
+        let mut a: Arena<X> = Arena::new();
+        let x = a.leaf(X("x"));
+        let s1 = a.add(x, x);
+        let s2 = a.add(x, x);
+        assert_eq!(s1, s2);
+    }
+
+    #[test]
+    fn folding_and_neutral_elements() {
+        let mut a: Arena<X> = Arena::new();
+        let x = a.leaf(X("x"));
+        let zero = a.num(0.0);
+        let one = a.num(1.0);
+        let two = a.num(2.0);
+        let three = a.num(3.0);
+        assert_eq!(a.add(x, zero), x);
+        assert_eq!(a.mul(one, x), x);
+        let z = a.mul(zero, x);
+        assert!(a.is_num(z, 0.0));
+        let six = a.mul(two, three);
+        assert!(a.is_num(six, 6.0));
+        let tx = a.mul(three, x);
+        let ttx = a.mul(two, tx);
+        assert_eq!(a.display(ttx, &N), "6 * x");
+        let c = a.pow(x, three);
+        assert_eq!(a.display(c, &N), "x * x * x");
+        assert_eq!(a.sub(x, x), zero);
+    }
+
+    #[test]
+    fn printing_keeps_the_tree() {
+        let mut a: Arena<X> = Arena::new();
+        let x = a.leaf(X("x"));
+        let y = a.leaf(X("y"));
+        let d = a.sub(x, y);
+        let e = a.sub(x, d);
+        assert_eq!(a.display(e, &N), "x - (x - y)");
+        let q = a.div(x, d);
+        let m = a.mul(q, y);
+        assert_eq!(a.display(m, &N), "x / (x - y) * y");
+    }
+}

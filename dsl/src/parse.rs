@@ -1,0 +1,615 @@
+//! Model text to [`ast::Model`] with the pest grammar in `grammar.pest`.
+
+use crate::ast::*;
+use crate::diagnostic::{Diagnostic, ErrorKind};
+use crate::span::Span;
+use pest::Parser;
+use pest::iterators::Pair;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar.pest"]
+struct ModelParser;
+
+/// Parses a model file. A syntax error stops parsing, so at most one is reported.
+pub fn parse(text: &str) -> Result<Model, Diagnostic> {
+    let mut pairs = ModelParser::parse(Rule::file, text).map_err(syntax_error)?;
+    let file = pairs.next().expect("the file rule always yields one pair");
+    let mut inner = file.into_inner();
+    let model_decl = inner
+        .next()
+        .expect("grammar: file starts with a model declaration");
+    let mut m = model_decl.into_inner();
+    let _kw = m.next();
+    let name = ident(m.next().expect("grammar: model has a name"));
+    let doc = m.next().map(doc_text);
+    let mut items = Vec::new();
+    for pair in inner {
+        if pair.as_rule() == Rule::EOI {
+            break;
+        }
+        items.push(item(pair));
+    }
+    Ok(Model { name, doc, items })
+}
+
+fn syntax_error(e: pest::error::Error<Rule>) -> Diagnostic {
+    let (start, end) = match e.location {
+        pest::error::InputLocation::Pos(p) => (p, p + 1),
+        pest::error::InputLocation::Span((s, t)) => (s, t),
+    };
+    let e = e.renamed_rules(|r| rule_name(*r).to_string());
+    let expected = match &e.variant {
+        pest::error::ErrorVariant::ParsingError { positives, .. } => {
+            let mut names: Vec<String> = positives
+                .iter()
+                .map(|r| rule_name(*r).to_string())
+                .collect();
+            names.sort();
+            names.dedup();
+            names
+        }
+        pest::error::ErrorVariant::CustomError { message } => vec![message.clone()],
+    };
+    let label = if expected.is_empty() {
+        "unexpected text".to_string()
+    } else {
+        format!("expected {}", join_or(&expected))
+    };
+    Diagnostic::new(ErrorKind::Syntax, Span::new(start, end), "syntax error").label(label)
+}
+
+fn join_or(names: &[String]) -> String {
+    match names {
+        [] => String::new(),
+        [one] => one.clone(),
+        [rest @ .., last] => format!("{} or {}", rest.join(", "), last),
+    }
+}
+
+fn rule_name(rule: Rule) -> &'static str {
+    match rule {
+        Rule::ident => "a name",
+        Rule::number => "a number",
+        Rule::expr
+        | Rule::sum
+        | Rule::term
+        | Rule::unary
+        | Rule::power
+        | Rule::postfix
+        | Rule::primary => "an expression",
+        Rule::add_op | Rule::mul_op => "an operator",
+        Rule::location => "a location (vertex, cell, xedge, yedge)",
+        Rule::rank => "a rank (scalar, vector, sym_tensor)",
+        Rule::order => "`order N`",
+        Rule::primes => "`'`",
+        Rule::doc => "a doc string",
+        Rule::EOI => "the end of the file",
+        Rule::kw_model => "`model`",
+        Rule::kw_then => "`then`",
+        Rule::kw_spacing => "`spacing`",
+        Rule::kw_below => "`below`",
+        Rule::kw_until => "`until`",
+        Rule::component_name => "a component (x, y, xx, xy, yy)",
+        Rule::grid_decl
+        | Rule::param_decl
+        | Rule::const_decl
+        | Rule::switch_decl
+        | Rule::field_decl
+        | Rule::input_decl
+        | Rule::let_decl
+        | Rule::energy_decl
+        | Rule::fn_decl
+        | Rule::update_decl => {
+            "a statement (grid, param, const, switch, field, input, let, energy, fn, update)"
+        }
+        Rule::by_clause | Rule::clamp_clause | Rule::irreversible_clause | Rule::hold_clause => {
+            "a clause (by, clamp, irreversible, hold)"
+        }
+        _ => "more input",
+    }
+}
+
+fn span(pair: &Pair<Rule>) -> Span {
+    Span::from_pest(pair.as_span())
+}
+
+fn ident(pair: Pair<Rule>) -> Ident {
+    debug_assert_eq!(pair.as_rule(), Rule::ident);
+    Ident {
+        name: pair.as_str().to_string(),
+        span: span(&pair),
+    }
+}
+
+fn doc_text(pair: Pair<Rule>) -> String {
+    let s = pair.as_str();
+    s[1..s.len() - 1].to_string()
+}
+
+fn condition(pair: Pair<Rule>) -> Condition {
+    let sp = span(&pair);
+    let mut negated = false;
+    let mut switch = None;
+    for p in pair.into_inner() {
+        match p.as_rule() {
+            Rule::negation => negated = true,
+            Rule::ident => switch = Some(ident(p)),
+            _ => {}
+        }
+    }
+    Condition {
+        negated,
+        switch: switch.expect("grammar: a condition names a switch"),
+        span: sp,
+    }
+}
+
+fn guard(pair: Pair<Rule>) -> Condition {
+    let c = pair.into_inner().find(|p| p.as_rule() == Rule::condition);
+    condition(c.expect("grammar: a guard has a condition"))
+}
+
+fn location(pair: Pair<Rule>) -> (Location, Span) {
+    let sp = span(&pair);
+    let loc = match pair.as_str() {
+        "vertex" => Location::Vertex,
+        "cell" => Location::Cell,
+        "xedge" => Location::XEdge,
+        _ => Location::YEdge,
+    };
+    (loc, sp)
+}
+
+fn at_location(pair: Pair<Rule>) -> (Location, Span) {
+    location(
+        pair.into_inner()
+            .next()
+            .expect("grammar: @ is followed by a location"),
+    )
+}
+
+fn rank(pair: Pair<Rule>) -> Rank {
+    match pair.as_str() {
+        "scalar" => Rank::Scalar,
+        "vector" => Rank::Vector,
+        _ => Rank::SymTensor,
+    }
+}
+
+/// Skips keyword tokens, which carry no information once the rule is known.
+fn significant(pair: Pair<Rule>) -> impl Iterator<Item = Pair<Rule>> {
+    pair.into_inner()
+        .filter(|p| !format!("{:?}", p.as_rule()).starts_with("kw_"))
+}
+
+fn item(pair: Pair<Rule>) -> Item {
+    let sp = span(&pair);
+    let rule = pair.as_rule();
+    let mut parts = significant(pair);
+    match rule {
+        Rule::grid_decl => {
+            let dx = ident(parts.next().unwrap());
+            let dy = ident(parts.next().unwrap());
+            Item::Grid { dx, dy, span: sp }
+        }
+        Rule::param_decl | Rule::const_decl => {
+            let name = ident(parts.next().unwrap());
+            let value = expr(parts.next().unwrap());
+            let doc = parts.next().map(doc_text);
+            if rule == Rule::param_decl {
+                Item::Param {
+                    name,
+                    default: value,
+                    doc,
+                }
+            } else {
+                Item::Const { name, value, doc }
+            }
+        }
+        Rule::switch_decl => {
+            let name = ident(parts.next().unwrap());
+            let doc = parts.next().map(doc_text);
+            Item::Switch { name, doc }
+        }
+        Rule::field_decl => {
+            let name = ident(parts.next().unwrap());
+            let rank = rank(parts.next().unwrap());
+            let (location, _) = at_location(parts.next().unwrap());
+            let order_pair = parts.next().unwrap();
+            let order_span = span(&order_pair);
+            let order = significant(order_pair)
+                .next()
+                .unwrap()
+                .as_str()
+                .parse()
+                .unwrap_or(u32::MAX);
+            let mut decl = FieldDecl {
+                name,
+                rank,
+                location,
+                order,
+                order_span,
+                velocity: None,
+                guard: None,
+                doc: None,
+                span: sp,
+            };
+            for p in parts {
+                match p.as_rule() {
+                    Rule::velocity => decl.velocity = significant(p).next().map(ident),
+                    Rule::guard => decl.guard = Some(guard(p)),
+                    Rule::doc => decl.doc = Some(doc_text(p)),
+                    _ => {}
+                }
+            }
+            Item::Field(decl)
+        }
+        Rule::input_decl => {
+            let name = ident(parts.next().unwrap());
+            let rank = rank(parts.next().unwrap());
+            let (location, _) = at_location(parts.next().unwrap());
+            let mut decl = InputDecl {
+                name,
+                rank,
+                location,
+                guard: None,
+                doc: None,
+                span: sp,
+            };
+            for p in parts {
+                match p.as_rule() {
+                    Rule::guard => decl.guard = Some(guard(p)),
+                    Rule::doc => decl.doc = Some(doc_text(p)),
+                    _ => {}
+                }
+            }
+            Item::Input(decl)
+        }
+        Rule::let_decl | Rule::energy_decl => {
+            let name = ident(parts.next().unwrap());
+            let mut location = None;
+            let mut value = None;
+            for p in parts {
+                match p.as_rule() {
+                    Rule::at_location => location = Some(at_location(p)),
+                    Rule::expr => value = Some(expr(p)),
+                    _ => {}
+                }
+            }
+            Item::Let(LetDecl {
+                name,
+                location,
+                expr: value.unwrap(),
+                is_energy: rule == Rule::energy_decl,
+                span: sp,
+            })
+        }
+        Rule::fn_decl => {
+            let name = ident(parts.next().unwrap());
+            let mut params = Vec::new();
+            let mut body = None;
+            for p in parts {
+                match p.as_rule() {
+                    Rule::ident => params.push(ident(p)),
+                    Rule::expr => body = Some(expr(p)),
+                    _ => {}
+                }
+            }
+            Item::Fn(FnDecl {
+                name,
+                params,
+                body: body.unwrap(),
+                span: sp,
+            })
+        }
+        Rule::update_decl => {
+            let target_pair = parts.next().unwrap();
+            let target_span = span(&target_pair);
+            let mut t = target_pair.into_inner();
+            let target = ident(t.next().unwrap());
+            let order = t.next().map_or(0, |p| p.as_str().len() as u32);
+            let value = expr(parts.next().unwrap());
+            let mut decl = UpdateDecl {
+                target,
+                order,
+                target_span,
+                expr: value,
+                integrator: None,
+                constraints: Vec::new(),
+                span: sp,
+            };
+            for p in parts {
+                constraint_or_by(p, &mut decl);
+            }
+            Item::Update(decl)
+        }
+        r => unreachable!("grammar: unexpected statement rule {r:?}"),
+    }
+}
+
+fn constraint_or_by(pair: Pair<Rule>, decl: &mut UpdateDecl) {
+    let sp = span(&pair);
+    let rule = pair.as_rule();
+    let mut parts = significant(pair);
+    let mut exprs = Vec::new();
+    let mut guard_cond = None;
+    if rule == Rule::by_clause {
+        decl.integrator = parts.next().map(ident);
+        return;
+    }
+    for p in parts {
+        match p.as_rule() {
+            Rule::expr => exprs.push(expr(p)),
+            Rule::guard => guard_cond = Some(guard(p)),
+            _ => {}
+        }
+    }
+    let mut exprs = exprs.into_iter();
+    let kind = match rule {
+        Rule::clamp_clause => ConstraintKind::Clamp {
+            lo: exprs.next().unwrap(),
+            hi: exprs.next().unwrap(),
+        },
+        Rule::irreversible_clause => ConstraintKind::Irreversible {
+            below: exprs.next().unwrap(),
+        },
+        _ => ConstraintKind::HoldUntil {
+            time: exprs.next().unwrap(),
+        },
+    };
+    decl.constraints.push(Constraint {
+        kind,
+        guard: guard_cond,
+        span: sp,
+    });
+}
+
+fn expr(pair: Pair<Rule>) -> Expr {
+    let sp = span(&pair);
+    match pair.as_rule() {
+        Rule::expr | Rule::juxtaposed | Rule::primary => expr(pair.into_inner().next().unwrap()),
+        Rule::if_expr => {
+            let mut parts = significant(pair);
+            let cond = condition(parts.next().unwrap());
+            let then = Box::new(expr(parts.next().unwrap()));
+            let otherwise = parts.next().map(|p| Box::new(expr(p)));
+            Expr {
+                kind: ExprKind::If {
+                    cond,
+                    then,
+                    otherwise,
+                },
+                span: sp,
+            }
+        }
+        Rule::sum => {
+            let mut parts = pair.into_inner();
+            let mut acc = expr(parts.next().unwrap());
+            while let Some(op) = parts.next() {
+                let rhs = expr(parts.next().unwrap());
+                let op = if op.as_str() == "+" {
+                    BinOp::Add
+                } else {
+                    BinOp::Sub
+                };
+                let s = acc.span.join(rhs.span);
+                acc = Expr {
+                    kind: ExprKind::Binary(op, Box::new(acc), Box::new(rhs)),
+                    span: s,
+                };
+            }
+            acc
+        }
+        Rule::term => {
+            let mut parts = pair.into_inner().peekable();
+            let mut acc = expr(parts.next().unwrap());
+            while let Some(p) = parts.next() {
+                let (op, rhs) = match p.as_rule() {
+                    Rule::mul_op => {
+                        let op = if p.as_str() == "*" {
+                            BinOp::Mul
+                        } else {
+                            BinOp::Div
+                        };
+                        (op, expr(parts.next().unwrap()))
+                    }
+                    _ => (BinOp::Mul, expr(p)),
+                };
+                let s = acc.span.join(rhs.span);
+                acc = Expr {
+                    kind: ExprKind::Binary(op, Box::new(acc), Box::new(rhs)),
+                    span: s,
+                };
+            }
+            acc
+        }
+        Rule::unary | Rule::exponent => {
+            let parts: Vec<_> = pair.into_inner().collect();
+            let negs = parts.iter().filter(|p| p.as_rule() == Rule::neg).count();
+            let mut e = expr(parts.last().unwrap().clone());
+            for _ in 0..negs {
+                e = Expr {
+                    kind: ExprKind::Neg(Box::new(e)),
+                    span: sp,
+                };
+            }
+            e
+        }
+        Rule::power => {
+            let mut parts = pair.into_inner();
+            let base = expr(parts.next().unwrap());
+            match parts.next() {
+                None => base,
+                Some(exp) => Expr {
+                    kind: ExprKind::Pow(Box::new(base), Box::new(expr(exp))),
+                    span: sp,
+                },
+            }
+        }
+        Rule::postfix => {
+            let mut parts = pair.into_inner();
+            let mut e = expr(parts.next().unwrap());
+            for c in parts {
+                let name_pair = c.into_inner().next().unwrap();
+                let comp = Ident {
+                    name: name_pair.as_str().to_string(),
+                    span: span(&name_pair),
+                };
+                let s = e.span.join(comp.span);
+                e = Expr {
+                    kind: ExprKind::Component(Box::new(e), comp),
+                    span: s,
+                };
+            }
+            e
+        }
+        Rule::number => Expr {
+            kind: ExprKind::Number(pair.as_str().parse().unwrap_or(f64::NAN)),
+            span: sp,
+        },
+        Rule::ident => Expr {
+            kind: ExprKind::Name(ident(pair)),
+            span: sp,
+        },
+        Rule::paren => {
+            let inner = expr(pair.into_inner().next().unwrap());
+            Expr {
+                kind: inner.kind,
+                span: sp,
+            }
+        }
+        Rule::derivative => {
+            let mut parts = pair.into_inner();
+            let of = Box::new(expr(parts.next().unwrap()));
+            let wrt = ident(parts.next().unwrap());
+            Expr {
+                kind: ExprKind::Derivative { of, wrt },
+                span: sp,
+            }
+        }
+        Rule::call => {
+            let mut parts = pair.into_inner();
+            let mut head = parts.next().unwrap().into_inner();
+            let name = ident(head.next().unwrap());
+            let primes = head.next().map_or(0, |p| p.as_str().len() as u32);
+            let args = parts.map(expr).collect();
+            Expr {
+                kind: ExprKind::Call { name, primes, args },
+                span: sp,
+            }
+        }
+        r => unreachable!("grammar: unexpected expression rule {r:?}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_expr(src: &str) -> Expr {
+        let text = format!("model m\nlet a = {src}\n");
+        let m = parse(&text).unwrap_or_else(|d| panic!("{d:?}"));
+        match m.items.into_iter().next().unwrap() {
+            Item::Let(l) => l.expr,
+            _ => unreachable!(),
+        }
+    }
+
+    /// Prints an expression fully parenthesised, to check precedence.
+    fn show(e: &Expr) -> String {
+        match &e.kind {
+            ExprKind::Number(v) => format!("{v}"),
+            ExprKind::Name(n) => n.name.clone(),
+            ExprKind::Component(b, c) => format!("{}.{}", show(b), c.name),
+            ExprKind::Neg(b) => format!("(-{})", show(b)),
+            ExprKind::Binary(op, a, b) => {
+                let o = match op {
+                    BinOp::Add => "+",
+                    BinOp::Sub => "-",
+                    BinOp::Mul => "*",
+                    BinOp::Div => "/",
+                };
+                format!("({} {o} {})", show(a), show(b))
+            }
+            ExprKind::Pow(a, b) => format!("({}^{})", show(a), show(b)),
+            ExprKind::Call { name, primes, args } => format!(
+                "{}{}({})",
+                name.name,
+                "'".repeat(*primes as usize),
+                args.iter().map(show).collect::<Vec<_>>().join(", ")
+            ),
+            ExprKind::Derivative { of, wrt } => format!("d({})/d({})", show(of), wrt.name),
+            ExprKind::If {
+                cond,
+                then,
+                otherwise,
+            } => format!(
+                "if {}{} then {} else {}",
+                if cond.negated { "not " } else { "" },
+                cond.switch.name,
+                show(then),
+                otherwise.as_ref().map_or("0".into(), |o| show(o))
+            ),
+        }
+    }
+
+    #[test]
+    fn juxtaposition_multiplies_left_to_right() {
+        assert_eq!(
+            show(&parse_expr("mu/2 g'(phi) (E - Ec)")),
+            "(((mu / 2) * g'(phi)) * (E - Ec))"
+        );
+        assert_eq!(
+            show(&parse_expr("4 p^3 - 3 p^4")),
+            "((4 * (p^3)) - (3 * (p^4)))"
+        );
+        assert_eq!(show(&parse_expr("D lap9(phi)")), "(D * lap9(phi))");
+    }
+
+    #[test]
+    fn unary_minus_binds_looser_than_power() {
+        assert_eq!(show(&parse_expr("-x^2")), "(-(x^2))");
+        assert_eq!(show(&parse_expr("x^-2")), "(x^(-2))");
+        assert_eq!(show(&parse_expr("a -b")), "(a - b)");
+        assert_eq!(show(&parse_expr("a * -b")), "(a * (-b))");
+    }
+
+    #[test]
+    fn components_derivatives_and_conditionals() {
+        assert_eq!(show(&parse_expr("2 eps.xy^2")), "(2 * (eps.xy^2))");
+        assert_eq!(show(&parse_expr("d(E)/d(eps)")), "d(E)/d(eps)");
+        assert_eq!(
+            show(&parse_expr("a - (if not s then b c)")),
+            "(a - if not s then (b * c) else 0)"
+        );
+    }
+
+    #[test]
+    fn a_call_needs_its_parenthesis_right_after_the_name() {
+        assert_eq!(show(&parse_expr("g (phi)")), "(g * phi)");
+    }
+
+    #[test]
+    fn statements_span_lines_and_take_clauses() {
+        let m = parse(
+            "model m \"doc\"\ngrid spacing dx, dy\nfield phi: scalar @ cell, order 1 \"phase\"\n\
+             update phi' = lap9(phi)\n  - phi\n  by forward_euler\n  clamp [0, 1]\n  irreversible below 0.5 if heal\n  hold until t0\n",
+        )
+        .unwrap();
+        assert_eq!(m.doc.as_deref(), Some("doc"));
+        let Item::Update(u) = &m.items[2] else {
+            panic!()
+        };
+        assert_eq!(u.order, 1);
+        assert_eq!(u.integrator.as_ref().unwrap().name, "forward_euler");
+        assert_eq!(u.constraints.len(), 3);
+        assert!(u.constraints[1].guard.is_some());
+    }
+
+    #[test]
+    fn syntax_errors_point_at_the_offending_text() {
+        let e = parse("model m\nlet a = (b + \n").unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Syntax);
+        assert!(e.label.contains("expression"), "{}", e.label);
+    }
+}

@@ -196,13 +196,22 @@ pub enum Node<L> {
     Leaf(L),
 }
 
-impl<L> Node<L> {
+/// A stage's leaf type. Leaves may have operands of their own (a difference
+/// operator applied to an expression); traversals see them through [`Leaf::operands`].
+pub trait Leaf: Clone + Eq + Hash {
+    fn operands(&self) -> Vec<Id<Self>> {
+        Vec::new()
+    }
+}
+
+impl<L: Leaf> Node<L> {
     /// Child handles in evaluation order.
     pub fn children(&self) -> Vec<Id<L>> {
         match self {
             Node::Neg(a) => vec![*a],
             Node::Bin(_, a, b) | Node::Pow(a, b) | Node::Select(_, a, b) => vec![*a, *b],
             Node::Call(_, args) => args.clone(),
+            Node::Leaf(l) => l.operands(),
             _ => Vec::new(),
         }
     }
@@ -216,7 +225,7 @@ pub struct Arena<L> {
     pub current_span: Span,
 }
 
-impl<L: Clone + Eq + Hash> Default for Arena<L> {
+impl<L: Leaf> Default for Arena<L> {
     fn default() -> Self {
         Arena {
             nodes: Vec::new(),
@@ -227,7 +236,7 @@ impl<L: Clone + Eq + Hash> Default for Arena<L> {
     }
 }
 
-impl<L: Clone + Eq + Hash> Arena<L> {
+impl<L: Leaf> Arena<L> {
     pub fn new() -> Self {
         Self::default()
     }
@@ -246,6 +255,11 @@ impl<L: Clone + Eq + Hash> Arena<L> {
 
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
+    }
+
+    /// The handle of a leaf if it was ever built.
+    pub fn leaf_id(&self, leaf: &L) -> Option<Id<L>> {
+        self.interned.get(&Node::Leaf(leaf.clone())).copied()
     }
 
     /// Interns a node as it is, without simplifying.
@@ -318,6 +332,11 @@ impl<L: Clone + Eq + Hash> Arena<L> {
         }
         match op {
             BinOp::Add => {
+                if a == b {
+                    // Exact in floating point: a + a == 2 * a.
+                    let two = self.num(2.0);
+                    return self.bin(BinOp::Mul, two, a);
+                }
                 if self.is_num(a, 0.0) {
                     return b;
                 }
@@ -329,6 +348,10 @@ impl<L: Clone + Eq + Hash> Arena<L> {
                 }
                 if let Node::Neg(na) = *self.node(a) {
                     return self.bin(BinOp::Sub, b, na);
+                }
+                // So does addition.
+                if self.as_num(a).is_none() && self.as_num(b).is_none() && b < a {
+                    return self.intern(Node::Bin(BinOp::Add, b, a));
                 }
             }
             BinOp::Sub => {
@@ -373,10 +396,22 @@ impl<L: Clone + Eq + Hash> Arena<L> {
                 if self.as_num(b).is_some() {
                     return self.bin(BinOp::Mul, b, a);
                 }
+                // Multiplication commutes exactly in floating point: one order for both.
+                if self.as_num(a).is_none() && b < a {
+                    return self.intern(Node::Bin(BinOp::Mul, b, a));
+                }
             }
             BinOp::Div => {
                 if self.is_num(b, 1.0) {
                     return a;
+                }
+                // Division by a power of two is an exact multiplication: x / 2 = 0.5 * x.
+                if let Some(c) = self.as_num(b)
+                    && c != 0.0
+                    && c.abs().log2().fract() == 0.0
+                {
+                    let r = self.num(1.0 / c);
+                    return self.bin(BinOp::Mul, r, a);
                 }
                 if self.is_num(a, 0.0) {
                     return self.num(0.0);
@@ -467,7 +502,7 @@ impl<L: Clone + Eq + Hash> Arena<L> {
     }
 
     /// Rebuilds `id` with a new leaf mapping (through the simplifying constructors).
-    pub fn map_leaves<M: Clone + Eq + Hash>(
+    pub fn map_leaves<M: Leaf>(
         &self,
         id: Id<L>,
         target: &mut Arena<M>,
@@ -525,14 +560,13 @@ impl<L: Clone + Eq + Hash> Arena<L> {
             if !seen.insert(n) {
                 continue;
             }
-            match self.node(n) {
-                Node::Leaf(l) => {
-                    if pred(l) {
-                        return true;
-                    }
-                }
-                other => stack.extend(other.children()),
+            let node = self.node(n);
+            if let Node::Leaf(l) = node
+                && pred(l)
+            {
+                return true;
             }
+            stack.extend(node.children());
         }
         false
     }
@@ -582,6 +616,9 @@ pub trait Names<L> {
     fn leaf(&self, leaf: &L, out: &mut String);
     fn param(&self, index: u32) -> String;
     fn switch(&self, index: u32) -> String;
+    fn spacing(&self, axis: u8) -> String {
+        (if axis == 0 { "dx" } else { "dy" }).to_string()
+    }
 }
 
 fn precedence<L>(node: &Node<L>) -> u8 {
@@ -595,7 +632,7 @@ fn precedence<L>(node: &Node<L>) -> u8 {
     }
 }
 
-impl<L: Clone + Eq + Hash> Arena<L> {
+impl<L: Leaf> Arena<L> {
     /// Prints an expression with the fewest parentheses that keep its tree.
     pub fn display(&self, id: Id<L>, names: &dyn Names<L>) -> String {
         let mut out = String::new();
@@ -617,7 +654,7 @@ impl<L: Clone + Eq + Hash> Arena<L> {
         match self.node(id) {
             Node::Num(n) => out.push_str(&format_number(n.0)),
             Node::Param(p) => out.push_str(&names.param(*p)),
-            Node::Spacing(a) => out.push_str(if *a == 0 { "dx" } else { "dy" }),
+            Node::Spacing(a) => out.push_str(&names.spacing(*a)),
             Node::Time => out.push('t'),
             Node::Neg(a) => {
                 out.push('-');
@@ -680,6 +717,7 @@ mod tests {
 
     #[derive(Clone, PartialEq, Eq, Hash, Debug)]
     struct X(&'static str);
+    impl Leaf for X {}
     struct N;
     impl Names<X> for N {
         fn leaf(&self, l: &X, out: &mut String) {
@@ -697,8 +735,8 @@ mod tests {
     fn same_node_is_interned_once() {
         let mut a: Arena<X> = Arena::new();
         let x = a.leaf(X("x"));
-        let s1 = a.add(x, x);
-        let s2 = a.add(x, x);
+        let s1 = a.mul(x, x);
+        let s2 = a.mul(x, x);
         assert_eq!(s1, s2);
     }
 
@@ -720,7 +758,8 @@ mod tests {
         let ttx = a.mul(two, tx);
         assert_eq!(a.display(ttx, &N), "6 * x");
         let c = a.pow(x, three);
-        assert_eq!(a.display(c, &N), "x * x * x");
+        // Operands of a commutative operation are ordered by handle.
+        assert_eq!(a.display(c, &N), "x * (x * x)");
         assert_eq!(a.sub(x, x), zero);
     }
 
@@ -734,6 +773,6 @@ mod tests {
         assert_eq!(a.display(e, &N), "x - (x - y)");
         let q = a.div(x, d);
         let m = a.mul(q, y);
-        assert_eq!(a.display(m, &N), "x / (x - y) * y");
+        assert_eq!(a.display(m, &N), "y * (x / (x - y))");
     }
 }

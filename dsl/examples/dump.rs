@@ -1,0 +1,29 @@
+//! Prints the stages of a model file: `cargo run -p stagger-dsl --example dump -- FILE [sym|ir]`.
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().expect("usage: dump FILE [sym|ir]");
+    let stage = args.next().unwrap_or_else(|| "ir".into());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let module = match stagger_dsl::check(&path, &text) {
+        Ok(m) => m,
+        Err(d) => {
+            eprint!("{d}");
+            std::process::exit(1);
+        }
+    };
+    if stage == "sym" {
+        print!("{}", module.dump());
+        return;
+    }
+    match stagger_dsl::place::place(&module) {
+        Ok(p) => print!("{}", p.print()),
+        Err(errors) => {
+            let d = stagger_dsl::diagnostic::Diagnostics {
+                file: module.file.clone(),
+                errors,
+            };
+            eprint!("{d}");
+            std::process::exit(1);
+        }
+    }
+}

@@ -1,0 +1,335 @@
+//! The stencil IR: per-location straight-line expressions that read field
+//! components and intermediates at integer index offsets.
+//!
+//! Invariants: no spatial operator remains (differences, Laplacians and averages are
+//! reads at offsets); every [`Access::Inter`] names an intermediate whose value is
+//! defined at the intermediate's location; offsets are in the shared index space of
+//! all locations (index `(i, j)` of a cell, edge or vertex belongs to vertex `(i, j)`,
+//! see [`Location`]); intermediates are listed so that each reads only earlier ones.
+
+use crate::ast::Location;
+use crate::expr::{Arena, Id, Leaf, Names, Node};
+use crate::module::{FieldDef, Integrator, ParamDef, Role, SlotDef, SwitchDef};
+use crate::span::{SourceFile, Span};
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Access {
+    /// Component `slot` of a field at index offset `(di, dj)`.
+    Read { slot: u32, di: i32, dj: i32 },
+    /// Intermediate `id` at index offset `(di, dj)`.
+    Inter { id: u32, di: i32, dj: i32 },
+}
+
+impl Leaf for Access {}
+
+pub type StId = Id<Access>;
+pub type StArena = Arena<Access>;
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// A component of a `let` (index into the module's `let_comps`).
+    Let(u32),
+    /// A function application or averaged subexpression that needed a name.
+    Anonymous,
+}
+
+#[derive(Clone, Debug)]
+pub struct Intermediate {
+    /// `sigma.xx`, or the source text of an anonymous value such as `g(phi)`.
+    pub name: String,
+    pub location: Location,
+    pub value: StId,
+    pub span: Span,
+    pub origin: Origin,
+    /// Declared with `energy`.
+    pub is_energy: bool,
+}
+
+#[derive(Clone, Debug)]
+pub enum Constraint {
+    Clamp { lo: StId, hi: StId },
+    Irreversible { below: StId },
+    HoldUntil { time: StId },
+}
+
+#[derive(Clone, Debug)]
+pub struct PlacedConstraint {
+    pub kind: Constraint,
+    pub guard: Option<crate::expr::Cond>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Update {
+    pub field: usize,
+    pub location: Location,
+    pub integrator: Integrator,
+    /// State slots, one per component.
+    pub slots: Vec<u32>,
+    /// Velocity slots of a second-order field.
+    pub velocity: Option<Vec<u32>>,
+    /// Rate or acceleration per component, at offset zero of `location`.
+    pub rates: Vec<StId>,
+    pub constraints: Vec<PlacedConstraint>,
+    pub span: Span,
+}
+
+pub struct Program {
+    pub name: String,
+    pub doc: String,
+    pub file: SourceFile,
+    pub spacing_names: [String; 2],
+    pub params: Vec<ParamDef>,
+    pub switches: Vec<SwitchDef>,
+    pub fields: Vec<FieldDef>,
+    pub slots: Vec<SlotDef>,
+    pub functions: Vec<String>,
+    pub arena: StArena,
+    pub intermediates: Vec<Intermediate>,
+    pub updates: Vec<Update>,
+    /// Whether a nine-point Laplacian is used (it assumes square cells).
+    pub needs_square_cells: bool,
+}
+
+/// Per-slot, per-axis extent of the reads, as `(min, max)` offsets.
+pub type Extent = [(i32, i32); 2];
+
+impl Program {
+    /// Reads of field slots and intermediates directly under `root` (not through
+    /// intermediates), with their offsets.
+    pub fn accesses(&self, root: StId) -> Vec<Access> {
+        let mut out = Vec::new();
+        for id in self.arena.post_order(&[root]) {
+            if let Node::Leaf(a) = self.arena.node(id) {
+                out.push(*a);
+            }
+        }
+        out
+    }
+
+    /// Every field read of `root` with intermediates expanded, offsets composed.
+    pub fn footprint(&self, root: StId) -> Vec<(u32, i32, i32)> {
+        let mut memo: HashMap<u32, Vec<(u32, i32, i32)>> = HashMap::new();
+        let mut out = Vec::new();
+        for a in self.accesses(root) {
+            self.footprint_access(a, 0, 0, &mut memo, &mut out);
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    fn footprint_access(
+        &self,
+        a: Access,
+        oi: i32,
+        oj: i32,
+        memo: &mut HashMap<u32, Vec<(u32, i32, i32)>>,
+        out: &mut Vec<(u32, i32, i32)>,
+    ) {
+        match a {
+            Access::Read { slot, di, dj } => out.push((slot, di + oi, dj + oj)),
+            Access::Inter { id, di, dj } => {
+                if !memo.contains_key(&id) {
+                    let inner = self.footprint(self.intermediates[id as usize].value);
+                    memo.insert(id, inner);
+                }
+                for &(s, i, j) in &memo[&id] {
+                    out.push((s, i + di + oi, j + dj + oj));
+                }
+            }
+        }
+    }
+
+    /// The halo each slot needs: the largest offset at which any update reads it.
+    pub fn halo(&self) -> Vec<usize> {
+        let mut halo = vec![0usize; self.slots.len()];
+        for u in &self.updates {
+            for &r in &u.rates {
+                for (slot, di, dj) in self.footprint(r) {
+                    let h = di.unsigned_abs().max(dj.unsigned_abs()) as usize;
+                    halo[slot as usize] = halo[slot as usize].max(h);
+                }
+            }
+        }
+        halo
+    }
+
+    /// The halo needed to evaluate a derived quantity on its whole interior.
+    pub fn halo_of(&self, inter: usize) -> usize {
+        self.footprint(self.intermediates[inter].value)
+            .iter()
+            .map(|&(_, di, dj)| di.unsigned_abs().max(dj.unsigned_abs()) as usize)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Which slots the step reads or writes when the switches take these values.
+    pub fn used_slots(&self, switches: &[bool]) -> Vec<bool> {
+        let mut used = vec![false; self.slots.len()];
+        let mut seen = std::collections::HashSet::new();
+        let mut stack: Vec<StId> = Vec::new();
+        for u in &self.updates {
+            for &s in u.slots.iter().chain(u.velocity.iter().flatten()) {
+                used[s as usize] = true;
+            }
+            stack.extend(u.rates.iter().copied());
+            for c in &u.constraints {
+                if c.guard.is_none_or(|g| g.holds(switches)) {
+                    stack.extend(constraint_values(&c.kind));
+                }
+            }
+        }
+        while let Some(id) = stack.pop() {
+            if !seen.insert(id) {
+                continue;
+            }
+            match self.arena.node(id) {
+                Node::Select(c, a, b) => stack.push(if c.holds(switches) { *a } else { *b }),
+                Node::Leaf(Access::Read { slot, .. }) => used[*slot as usize] = true,
+                Node::Leaf(Access::Inter { id: k, .. }) => {
+                    stack.push(self.intermediates[*k as usize].value)
+                }
+                other => stack.extend(other.children()),
+            }
+        }
+        used
+    }
+
+    /// Whether `id` depends on no field: it can be computed once per step.
+    pub fn is_invariant(&self, id: StId) -> bool {
+        !self.arena.any_leaf(id, &mut |_| true)
+    }
+
+    pub fn display(&self, id: StId) -> String {
+        self.arena.display(id, self)
+    }
+
+    /// The IR as text: each intermediate and update as straight-line assignments.
+    pub fn print(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "program {}", self.name);
+        for (k, s) in self.slots.iter().enumerate() {
+            let f = &self.fields[s.field];
+            let role = match (f.role, s.kind) {
+                (_, crate::module::SlotKind::Velocity) => "velocity",
+                (Role::FirstOrder, _) => "evolved order 1",
+                (Role::SecondOrder, _) => "evolved order 2",
+                (Role::Input, _) => "input",
+            };
+            let halo = self.halo()[k];
+            let _ = writeln!(
+                out,
+                "  slot {} @ {}: {role}, halo {halo}",
+                s.name,
+                s.location.keyword()
+            );
+        }
+        for (k, inter) in self.intermediates.iter().enumerate() {
+            let (line, text) = self.file.line_of(inter.span);
+            let _ = writeln!(
+                out,
+                "\n  %{k} {} @ {}    # line {line}: {text}",
+                inter.name,
+                inter.location.keyword()
+            );
+            self.print_block(&mut out, inter.value);
+        }
+        for u in &self.updates {
+            let (line, text) = self.file.line_of(u.span);
+            let f = &self.fields[u.field];
+            let _ = writeln!(
+                out,
+                "\n  update {} @ {} by {}    # line {line}: {text}",
+                f.name,
+                u.location.keyword(),
+                u.integrator.name()
+            );
+            for (k, &r) in u.rates.iter().enumerate() {
+                let _ = writeln!(out, "   {}:", self.slots[u.slots[k] as usize].name);
+                self.print_block(&mut out, r);
+            }
+        }
+        out
+    }
+
+    fn print_block(&self, out: &mut String, root: StId) {
+        // Operations get a temporary each; leaves print inline.
+        let mut names: BTreeMap<StId, String> = BTreeMap::new();
+        let order = self.arena.post_order(&[root]);
+        let mut count = 0;
+        for id in &order {
+            let node = self.arena.node(*id);
+            let text = match node {
+                Node::Leaf(_) | Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time => {
+                    names.insert(*id, self.display(*id));
+                    continue;
+                }
+                Node::Neg(a) => format!("-{}", names[a]),
+                Node::Bin(op, a, b) => format!("{} {} {}", names[a], op.symbol(), names[b]),
+                Node::Pow(a, b) => format!("{} ^ {}", names[a], names[b]),
+                Node::Call(f, args) => format!(
+                    "{}({})",
+                    f.name(),
+                    args.iter()
+                        .map(|a| names[a].clone())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                Node::Select(c, a, b) => format!(
+                    "if {}{} then {} else {}",
+                    if c.negated { "not " } else { "" },
+                    self.switches[c.switch as usize].name,
+                    names[a],
+                    names[b]
+                ),
+            };
+            let t = format!("t{count}");
+            count += 1;
+            let _ = writeln!(out, "    {t} = {text}");
+            names.insert(*id, t);
+        }
+        let _ = writeln!(out, "    => {}", names[&root]);
+    }
+}
+
+pub fn constraint_values(c: &Constraint) -> Vec<StId> {
+    match c {
+        Constraint::Clamp { lo, hi } => vec![*lo, *hi],
+        Constraint::Irreversible { below } => vec![*below],
+        Constraint::HoldUntil { time } => vec![*time],
+    }
+}
+
+fn offset(di: i32, dj: i32) -> String {
+    format!("[{di},{dj}]")
+}
+
+impl Names<Access> for Program {
+    fn leaf(&self, leaf: &Access, out: &mut String) {
+        match *leaf {
+            Access::Read { slot, di, dj } => {
+                out.push_str(&self.slots[slot as usize].name);
+                out.push_str(&offset(di, dj));
+            }
+            Access::Inter { id, di, dj } => {
+                let _ = write!(out, "%{id}");
+                out.push_str(&offset(di, dj));
+            }
+        }
+    }
+
+    fn param(&self, index: u32) -> String {
+        self.params[index as usize].name.clone()
+    }
+
+    fn switch(&self, index: u32) -> String {
+        self.switches[index as usize].name.clone()
+    }
+
+    fn spacing(&self, axis: u8) -> String {
+        self.spacing_names[axis as usize].clone()
+    }
+}

@@ -1,4 +1,12 @@
-//! The stagger model language.
+//! The stagger model language: a model file in, Rust kernels out.
+//!
+//! The pipeline, one module per stage:
+//! [`parse`] (pest grammar to [`ast`]) -> [`expand`] (names, ranks, symbolic
+//! expansion into [`module::Module`], with [`sym`] derivatives) -> [`place`]
+//! (locations and staggered averaging into the [`stencil`] IR) -> [`schedule`]
+//! (row buffers, stages, halo) -> [`codegen`] (Rust tokens). [`interp`] evaluates the
+//! IR directly, as the reference the generated code is tested against. Every error
+//! is a [`diagnostic::Diagnostic`] pointing into the model file.
 pub mod ast;
 pub mod diagnostic;
 pub mod expand;
@@ -20,5 +28,46 @@ pub fn check(file_name: &str, text: &str) -> Result<module::Module, Diagnostics>
     })?;
     expand::expand(&ast, file.clone()).map_err(|errors| Diagnostics { file, errors })
 }
+pub mod codegen;
+pub mod interp;
 pub mod place;
+pub mod schedule;
 pub mod stencil;
+
+/// Every stage of one compilation, for inspection and for code generation.
+pub struct Compiled {
+    pub module: module::Module,
+    pub program: stencil::Program,
+    pub schedule: schedule::Schedule,
+}
+
+/// Compiles a model file through placement and scheduling.
+pub fn compile(
+    file_name: &str,
+    text: &str,
+    strategy: schedule::Strategy,
+) -> Result<Compiled, Diagnostics> {
+    let module = check(file_name, text)?;
+    let program = place::place(&module).map_err(|errors| Diagnostics {
+        file: module.file.clone(),
+        errors,
+    })?;
+    let schedule = schedule::Schedule::new(&program, strategy);
+    Ok(Compiled {
+        module,
+        program,
+        schedule,
+    })
+}
+
+impl Compiled {
+    /// The generated Rust module; `source_path` is included so Cargo tracks it;
+    /// `module_name` replaces the model's name as the module's.
+    pub fn rust(
+        &self,
+        source_path: Option<&str>,
+        module_name: Option<&str>,
+    ) -> proc_macro2::TokenStream {
+        codegen::generate(&self.program, &self.schedule, source_path, module_name)
+    }
+}

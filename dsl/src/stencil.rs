@@ -198,6 +198,30 @@ impl Program {
         used
     }
 
+    /// Field reads of `root` through intermediates, with the switches deciding
+    /// every `if`, offsets composed.
+    pub fn footprint_with(&self, root: StId, switches: &[bool]) -> Vec<(u32, i32, i32)> {
+        let mut out = Vec::new();
+        let mut stack = vec![(root, 0, 0)];
+        let mut seen = std::collections::HashSet::new();
+        while let Some((id, oi, oj)) = stack.pop() {
+            if !seen.insert((id, oi, oj)) {
+                continue;
+            }
+            match self.arena.node(id) {
+                Node::Select(c, a, b) => {
+                    stack.push((if c.holds(switches) { *a } else { *b }, oi, oj))
+                }
+                Node::Leaf(Access::Read { slot, di, dj }) => out.push((*slot, oi + di, oj + dj)),
+                Node::Leaf(Access::Inter { id: k, di, dj }) => {
+                    stack.push((self.intermediates[*k as usize].value, oi + di, oj + dj))
+                }
+                other => stack.extend(other.children().into_iter().map(|c| (c, oi, oj))),
+            }
+        }
+        out
+    }
+
     /// Whether `id` depends on no field: it can be computed once per step.
     pub fn is_invariant(&self, id: StId) -> bool {
         !self.arena.any_leaf(id, &mut |_| true)

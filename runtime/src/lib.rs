@@ -1,1 +1,26 @@
+//! The stagger runtime: what generated kernels run on.
+//!
+//! - [`Field`]: one scalar component on the staggered grid, stored with a halo;
+//! - [`Model`]: the trait a model compiled by `stagger_macros::model!` implements,
+//!   with its static description [`ModelInfo`];
+//! - [`boundary`]: rules that fill halos; [`time_loop`]: stepping with blow-up checks;
+//! - [`bands`]: the row bands that parallel sweeps split the grid into.
+//!
+//! Generated code refers to this crate as `::stagger_runtime`.
 
+pub mod bands;
+pub mod boundary;
+pub mod field;
+pub mod grid;
+pub mod model;
+pub mod real;
+pub mod time_loop;
+
+pub use field::Field;
+pub use grid::{Grid, Location};
+pub use model::{DerivedInfo, Model, ModelInfo, ParamInfo, SlotInfo, SlotKind, SwitchInfo};
+pub use real::Real;
+
+/// Re-exported for generated code, so a model crate needs no direct dependency.
+pub use ndarray;
+pub use rayon;

@@ -1,1 +1,19 @@
+//! Shared code of the workspace tests: the models compiled by the macro and a
+//! harness that runs a generated model beside the reference interpreter.
 
+stagger_macros::model!("models/small/diffusion.pf");
+stagger_macros::model!("models/small/allen_cahn.pf");
+stagger_macros::model!("models/small/elastic_wave.pf");
+stagger_macros::model!("models/fracture.pf");
+stagger_macros::model!(
+    "models/fracture.pf",
+    schedule = "recompute",
+    module = "fracture_recompute"
+);
+stagger_macros::model!(
+    "models/small/elastic_wave.pf",
+    schedule = "recompute",
+    module = "elastic_wave_recompute"
+);
+
+pub mod harness;

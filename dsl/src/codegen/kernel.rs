@@ -1,0 +1,425 @@
+//! The step kernel: row functions (stages, the update loop, derived quantities) and
+//! the band sweep that calls them.
+//!
+//! Each row function takes the row slices it reads as parameters, so that the
+//! compiler knows they do not alias the rows it writes and can vectorise the loop;
+//! it checks once per row that every column it will touch is inside its slices and
+//! then reads without bounds checks.
+
+use super::Generics;
+use super::emit::{Context, Emitter, Invariants, RowSlice, Source};
+use super::names::{field_name, ident};
+use crate::module::Integrator;
+use crate::schedule::Schedule;
+use crate::stencil::{Constraint, Program};
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+/// A generated row function and what its call site must pass.
+pub struct RowFn {
+    pub name: Ident,
+    pub tokens: TokenStream,
+    pub slices: Vec<RowSlice>,
+    /// Output parameters in order: (parameter name, what it writes).
+    pub outputs: Vec<(Ident, Output)>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum Output {
+    /// The new value of a state or velocity slot.
+    Slot(u32),
+    /// A row of a stage member's buffer.
+    Ring(u32),
+    /// The single output of a derived quantity.
+    Derived,
+}
+
+pub fn ring_name(prog: &Program, k: u32) -> Ident {
+    format_ident!(
+        "buf_{}",
+        super::names::sanitize(&prog.intermediates[k as usize].name)
+    )
+}
+
+pub fn slot_field(prog: &Program, s: u32) -> Ident {
+    field_name(&prog.slots[s as usize].name)
+}
+
+fn doc_line(prog: &Program, span: crate::span::Span) -> String {
+    let (line, text) = prog.file.line_of(span);
+    let file = std::path::Path::new(&prog.file.name)
+        .file_name()
+        .map_or(prog.file.name.clone(), |f| f.to_string_lossy().into_owned());
+    format!(" {file}:{line}: {text}")
+}
+
+fn assemble(
+    name: Ident,
+    doc: String,
+    g: &Generics,
+    em: Emitter,
+    outputs: Vec<(Ident, Output)>,
+    writes: Vec<TokenStream>,
+) -> RowFn {
+    let slices: Vec<RowSlice> = em.slices.values().cloned().collect();
+    let mut params = Vec::new();
+    let mut asserts = Vec::new();
+    for s in &slices {
+        let id = &s.ident;
+        params.push(quote! { #id: &[T] });
+        let before = (-s.min_di).max(0) as usize;
+        let after = (s.max_di.max(0)) as usize;
+        let end = if after == 0 {
+            quote! { i1 }
+        } else {
+            let a = Literal::usize_unsuffixed(after);
+            quote! { i1 + #a }
+        };
+        asserts.push(if before == 0 {
+            quote! { assert!(#end <= #id.len()); }
+        } else {
+            let b = Literal::usize_unsuffixed(before);
+            quote! { assert!(i0 >= #b && #end <= #id.len()); }
+        });
+    }
+    for (o, _) in &outputs {
+        params.push(quote! { #o: &mut [T] });
+        asserts.push(quote! { assert!(i1 <= #o.len()); });
+    }
+    let decl = &g.decl;
+    let loads = &em.load_stmts;
+    let stmts = &em.stmts;
+    let doc = format!(
+        "{doc}\n\nColumns `i0..i1` are array columns (interior column + halo). The asserts \
+         check that every column read or written is inside its row slice, which keeps \
+         the unchecked accesses in the loop in bounds."
+    );
+    let tokens = quote! {
+        #[doc = #doc]
+        #[inline(never)]
+        #[allow(clippy::too_many_arguments, non_snake_case, unused_variables)]
+        fn #name #decl (i0: usize, i1: usize, inv: &Invariants<T>, #(#params),*) {
+            #(#asserts)*
+            for i in i0..i1 {
+                unsafe {
+                    #(#loads)*
+                    #(#stmts)*
+                    #(#writes)*
+                }
+            }
+        }
+    };
+    RowFn {
+        name,
+        tokens,
+        slices,
+        outputs,
+    }
+}
+
+/// The update loop: every update at one row.
+pub fn update_row(prog: &Program, sched: &Schedule, g: &Generics, inv: &mut Invariants) -> RowFn {
+    let mut em = Emitter::new(prog, sched, Context::Update, inv);
+    for u in &prog.updates {
+        for &r in &u.rates {
+            em.count(r, 0, 0);
+        }
+    }
+    let mut outputs = Vec::new();
+    let mut writes = Vec::new();
+    for (ui, u) in prog.updates.iter().enumerate() {
+        let doc = doc_line(prog, u.span);
+        let held = u
+            .constraints
+            .iter()
+            .any(|c| matches!(c.kind, Constraint::HoldUntil { .. }));
+        let modified = held
+            || u.constraints
+                .iter()
+                .any(|c| !matches!(c.kind, Constraint::HoldUntil { .. }));
+        for (k, &rate) in u.rates.iter().enumerate() {
+            let s = u.slots[k];
+            let slot = &prog.slots[s as usize];
+            let value = em.value(rate, 0, 0);
+            let rate_name = em.namer.fresh(&format!(
+                "{}_{}",
+                if u.velocity.is_some() {
+                    "accel"
+                } else {
+                    "rate"
+                },
+                slot.name
+            ));
+            em.stmts
+                .push(quote! { #[doc = #doc] let #rate_name = #value; });
+            let x = em_load(&mut em, s);
+            let x_new = em.namer.fresh(&format!("{}_new", slot.name));
+            let mutability = if modified {
+                quote! { mut }
+            } else {
+                quote! {}
+            };
+            let mut v_pair = None;
+            match &u.velocity {
+                None => em
+                    .stmts
+                    .push(quote! { let #mutability #x_new = #x + inv.dt * #rate_name; }),
+                Some(vs) => {
+                    let vslot = vs[k];
+                    let v = em_load(&mut em, vslot);
+                    let v_new = em
+                        .namer
+                        .fresh(&format!("{}_new", prog.slots[vslot as usize].name));
+                    let vmut = if held {
+                        quote! { mut }
+                    } else {
+                        quote! {}
+                    };
+                    match u.integrator {
+                        Integrator::SemiImplicitEuler => em.stmts.push(quote! {
+                            let #vmut #v_new = #v + inv.dt * #rate_name;
+                            let #mutability #x_new = #x + inv.dt * #v_new;
+                        }),
+                        Integrator::ForwardEuler => em.stmts.push(quote! {
+                            let #mutability #x_new = #x + inv.dt * #v;
+                            let #vmut #v_new = #v + inv.dt * #rate_name;
+                        }),
+                    }
+                    v_pair = Some((vslot, v, v_new));
+                }
+            }
+            if held {
+                let flag = format_ident!("held_{}", ui);
+                let restore_v = v_pair.as_ref().map(|(_, v, vn)| quote! { #vn = #v; });
+                em.stmts
+                    .push(quote! { if inv.#flag { #x_new = #x; #restore_v } });
+            }
+            for c in &u.constraints {
+                let guard = c.guard.map(|g| {
+                    let sw = super::names::const_generic(&prog.switches[g.switch as usize].name);
+                    if g.negated {
+                        quote! { !#sw }
+                    } else {
+                        quote! { #sw }
+                    }
+                });
+                let stmt = match c.kind {
+                    Constraint::HoldUntil { .. } => continue,
+                    Constraint::Irreversible { below } => {
+                        let b = em.value(below, 0, 0);
+                        let cond = match &guard {
+                            Some(gd) => quote! { #gd && #x < #b },
+                            None => quote! { #x < #b },
+                        };
+                        quote! { if #cond { #x_new = #x_new.min(#x); } }
+                    }
+                    Constraint::Clamp { lo, hi } => {
+                        let lo = em.value(lo, 0, 0);
+                        let hi = em.value(hi, 0, 0);
+                        match &guard {
+                            Some(gd) => quote! { if #gd { #x_new = #x_new.max(#lo).min(#hi); } },
+                            None => quote! { #x_new = #x_new.max(#lo).min(#hi); },
+                        }
+                    }
+                };
+                let doc = doc_line(prog, c.span);
+                em.stmts.push(quote! { #[doc = #doc] #stmt });
+            }
+            let out = format_ident!("out_{}", slot_field(prog, s));
+            writes.push(quote! { *#out.get_unchecked_mut(i) = #x_new; });
+            outputs.push((out, Output::Slot(s)));
+            if let Some((vslot, _, v_new)) = v_pair {
+                let out = format_ident!("out_{}", slot_field(prog, vslot));
+                writes.push(quote! { *#out.get_unchecked_mut(i) = #v_new; });
+                outputs.push((out, Output::Slot(vslot)));
+            }
+        }
+    }
+    let doc = format!(
+        " Updates every evolved field at one row (model `{}`).",
+        prog.name
+    );
+    assemble(ident("update_row"), doc, g, em, outputs, writes)
+}
+
+fn em_load(em: &mut Emitter, slot: u32) -> TokenStream {
+    // Reuses the load of the update's own point.
+    em.value_of_read(slot)
+}
+
+/// One stage: the members of one row buffer group at one row.
+pub fn stage_row(
+    prog: &Program,
+    sched: &Schedule,
+    s: usize,
+    g: &Generics,
+    inv: &mut Invariants,
+) -> RowFn {
+    let stage = &sched.stages[s];
+    let mut em = Emitter::new(prog, sched, Context::Stage(s), inv);
+    for &m in &stage.members {
+        em.count(prog.intermediates[m as usize].value, 0, 0);
+    }
+    let mut outputs = Vec::new();
+    let mut writes = Vec::new();
+    let mut names = Vec::new();
+    for &m in &stage.members {
+        let inter = &prog.intermediates[m as usize];
+        let value = em.value(inter.value, 0, 0);
+        let n = em.namer.fresh(&inter.name);
+        let doc = doc_line(prog, inter.span);
+        em.stmts.push(quote! { #[doc = #doc] let #n = #value; });
+        em.locals.insert(m, n.clone());
+        let out = ring_name(prog, m);
+        writes.push(quote! { *#out.get_unchecked_mut(i) = #n; });
+        outputs.push((out, Output::Ring(m)));
+        names.push(format!("`{}` @ {}", inter.name, inter.location.keyword()));
+    }
+    let doc = format!(
+        " Stage {s}: computes {} at one row, into row buffers.",
+        names.join(", ")
+    );
+    assemble(format_ident!("stage_{}", s), doc, g, em, outputs, writes)
+}
+
+/// A derived quantity on one row, everything inline.
+pub fn derived_row(
+    prog: &Program,
+    sched: &Schedule,
+    k: usize,
+    g: &Generics,
+    inv: &mut Invariants,
+) -> RowFn {
+    let inter = &prog.intermediates[k];
+    let mut em = Emitter::new(prog, sched, Context::Derived, inv);
+    em.count(inter.value, 0, 0);
+    let value = em.value(inter.value, 0, 0);
+    let n = em.namer.fresh(&inter.name);
+    let doc = doc_line(prog, inter.span);
+    em.stmts.push(quote! { #[doc = #doc] let #n = #value; });
+    let out = ident("out");
+    let writes = vec![quote! { *#out.get_unchecked_mut(i) = #n; }];
+    let doc = format!(
+        " Evaluates `{}` @ {} at one row.",
+        inter.name,
+        inter.location.keyword()
+    );
+    let name = format_ident!("derived_{}", super::names::sanitize(&inter.name));
+    assemble(name, doc, g, em, vec![(out, Output::Derived)], writes)
+}
+
+/// `r`, `r + 1`, `r - 1`.
+fn row_at(base: &Ident, dj: i32) -> TokenStream {
+    match dj {
+        0 => quote! { #base },
+        d if d > 0 => {
+            let d = Literal::isize_unsuffixed(d as isize);
+            quote! { #base + #d }
+        }
+        d => {
+            let d = Literal::isize_unsuffixed((-d) as isize);
+            quote! { #base - #d }
+        }
+    }
+}
+
+/// Arguments for a call of `f` computing row `r` (an `isize` expression).
+pub fn call_args(
+    prog: &Program,
+    f: &RowFn,
+    r: &Ident,
+    band_offset: Option<&Ident>,
+) -> Vec<TokenStream> {
+    let mut args = Vec::new();
+    for s in &f.slices {
+        let row = row_at(r, s.dj);
+        args.push(match s.source {
+            Source::Slot(slot) => {
+                let field = slot_field(prog, slot);
+                quote! { now.#field.row(#row) }
+            }
+            Source::Ring(k) => {
+                let ring = ring_name(prog, k);
+                quote! { #ring.row(#row) }
+            }
+        });
+    }
+    for (_, o) in &f.outputs {
+        args.push(match *o {
+            Output::Slot(slot) => {
+                let field = slot_field(prog, slot);
+                let off = band_offset.expect("update outputs are band rows");
+                quote! { &mut band.#field[#off..#off + stride] }
+            }
+            Output::Ring(k) => {
+                let ring = ring_name(prog, k);
+                quote! { #ring.row_mut(#r) }
+            }
+            Output::Derived => quote! { out },
+        });
+    }
+    args
+}
+
+/// The sweep over one band of rows: stages ahead of the update loop, then it.
+pub fn sweep_band(
+    prog: &Program,
+    sched: &Schedule,
+    g: &Generics,
+    stages: &[RowFn],
+    update: &RowFn,
+) -> TokenStream {
+    let decl = &g.decl;
+    let args_g = &g.args;
+    let h = Literal::usize_unsuffixed(sched.halo);
+    let r = ident("r");
+    let j = ident("j");
+    let o = ident("o");
+    let mut rings = Vec::new();
+    let mut stage_calls = Vec::new();
+    for (s, (stage, f)) in sched.stages.iter().zip(stages).enumerate() {
+        let rows = Literal::usize_unsuffixed(stage.ring_rows());
+        for &m in &stage.members {
+            let ring = ring_name(prog, m);
+            rings.push(quote! { let mut #ring = rt::bands::RowRing::<T>::new(#rows, stride); });
+        }
+        let name = &f.name;
+        let args = call_args(prog, f, &r, None);
+        let lead = row_at(&j, stage.lead());
+        let first = row_at(&ident("j0"), stage.window.rows.0);
+        let i0 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.0) as usize);
+        let i1 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.1) as usize);
+        let doc = format!(
+            " stage {s}: rows j{:+}..=j{:+}",
+            stage.window.rows.0, stage.window.rows.1
+        );
+        stage_calls.push(quote! {
+            #[doc = #doc]
+            {
+                let #r = #lead;
+                if #r >= #first {
+                    #name #args_g(#i0, nx + #i1, inv, #(#args),*);
+                }
+            }
+        });
+    }
+    let update_args = call_args(prog, update, &j, Some(&o));
+    let prime = Literal::isize_unsuffixed(sched.prime as isize);
+    quote! {
+        /// Sweeps one band of rows: each clock tick runs the stages for the rows
+        /// their buffers need next, then the update loop for row `j`.
+        #[allow(clippy::too_many_arguments)]
+        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, nx: usize, stride: usize, mut band: Band<'_, T>) {
+            let j0 = band.j0 as isize;
+            let j1 = band.j1 as isize;
+            #(#rings)*
+            for #j in (j0 - #prime)..j1 {
+                #(#stage_calls)*
+                if #j >= j0 {
+                    let #o = (#j - j0) as usize * stride;
+                    update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
+                }
+            }
+        }
+    }
+}

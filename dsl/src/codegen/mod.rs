@@ -1,0 +1,648 @@
+//! Rust code generation: a [`Program`] and its [`Schedule`] to a module of Rust
+//! items (as `proc_macro2` tokens) implementing `stagger_runtime::Model`.
+//!
+//! The module `pub mod <model>` holds: `INFO` (what the model file declares),
+//! `Params`, the state structs, the row functions and the band sweep, the model
+//! type `<Model><T, SWITCHES...>` generic over the float type and over one `const
+//! bool` per switch, and `build`, which picks the specialisation for a set of
+//! switch values at run time. Terms under a switch are `if SWITCH { .. } else
+//! { .. }` on a constant, which the Rust compiler removes; inputs no term of a
+//! specialisation reads are not allocated.
+
+mod emit;
+mod kernel;
+pub mod names;
+
+use crate::expr::Node;
+use crate::module::SlotKind;
+use crate::schedule::Schedule;
+use crate::stencil::{Constraint, Origin, Program, StId};
+use emit::{Invariants, number};
+use names::{camel, const_generic, field_name, ident};
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+/// The generic parameters of everything that depends on the switches.
+pub struct Generics {
+    /// `<T: rt::Real, const THERMAL: bool, ...>`
+    pub decl: TokenStream,
+    /// `::<T, THERMAL, ...>`
+    pub args: TokenStream,
+    /// `<T, THERMAL, ...>`
+    pub ty: TokenStream,
+}
+
+fn generics(prog: &Program) -> Generics {
+    let sw: Vec<_> = prog
+        .switches
+        .iter()
+        .map(|s| const_generic(&s.name))
+        .collect();
+    Generics {
+        decl: quote! { <T: rt::Real #(, const #sw: bool)*> },
+        args: quote! { ::<T #(, #sw)*> },
+        ty: quote! { <T #(, #sw)*> },
+    }
+}
+
+fn location(loc: crate::ast::Location) -> TokenStream {
+    match loc {
+        crate::ast::Location::Vertex => quote! { rt::Location::Vertex },
+        crate::ast::Location::Cell => quote! { rt::Location::Cell },
+        crate::ast::Location::XEdge => quote! { rt::Location::XEdge },
+        crate::ast::Location::YEdge => quote! { rt::Location::YEdge },
+    }
+}
+
+/// The generated module. `source_path`, if given, is included with
+/// `include_bytes!` so that Cargo rebuilds when the model file changes.
+pub fn generate(
+    prog: &Program,
+    sched: &Schedule,
+    source_path: Option<&str>,
+    module_name: Option<&str>,
+) -> TokenStream {
+    let g = generics(prog);
+    let mut inv = Invariants::default();
+    let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
+        .map(|s| kernel::stage_row(prog, sched, s, &g, &mut inv))
+        .collect();
+    let update = kernel::update_row(prog, sched, &g, &mut inv);
+    let derived_list: Vec<usize> = prog
+        .intermediates
+        .iter()
+        .enumerate()
+        .filter(|(_, i)| matches!(i.origin, Origin::Let(_)))
+        .map(|(k, _)| k)
+        .collect();
+    let derived: Vec<kernel::RowFn> = derived_list
+        .iter()
+        .map(|&k| kernel::derived_row(prog, sched, k, &g, &mut inv))
+        .collect();
+    // Hold flags need their times among the invariants.
+    let mut holds = Vec::new();
+    for (ui, u) in prog.updates.iter().enumerate() {
+        let times: Vec<(StId, Option<crate::expr::Cond>)> = u
+            .constraints
+            .iter()
+            .filter_map(|c| match c.kind {
+                Constraint::HoldUntil { time } => Some((time, c.guard)),
+                _ => None,
+            })
+            .collect();
+        if !times.is_empty() {
+            holds.push((ui, times));
+        }
+    }
+    let sweep = kernel::sweep_band(prog, sched, &g, &stages, &update);
+    let invariants = invariants_tokens(prog, &g, &mut inv, &holds);
+
+    let mod_name = field_name(module_name.unwrap_or(&prog.name));
+    let type_name = format_ident!("{}", camel(&prog.name));
+    let decl = &g.decl;
+    let ty = &g.ty;
+    let args = &g.args;
+    let halo = Literal::usize_unsuffixed(sched.halo);
+    let include = source_path.map(|p| quote! { const _MODEL_FILE: &[u8] = include_bytes!(#p); });
+    let info = info_tokens(prog, sched, source_path, &derived_list);
+    let params = params_tokens(prog);
+    let n_sw = prog.switches.len();
+    let sw_idents: Vec<_> = prog
+        .switches
+        .iter()
+        .map(|s| const_generic(&s.name))
+        .collect();
+    let variant_expr = if n_sw == 0 {
+        quote! { 0 }
+    } else {
+        let terms = sw_idents.iter().enumerate().map(|(k, s)| {
+            let k = Literal::usize_unsuffixed(k);
+            quote! { ((#s as usize) << #k) }
+        });
+        quote! { 0 #(| #terms)* }
+    };
+    // Which slots each specialisation allocates.
+    let used_rows: Vec<TokenStream> = (0..(1usize << n_sw))
+        .map(|bits| {
+            let switches: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
+            let used = used_with_derived(prog, &switches, &derived_list);
+            quote! { [#(#used),*] }
+        })
+        .collect();
+    let n_slots = Literal::usize_unsuffixed(prog.slots.len());
+    let n_variants = Literal::usize_unsuffixed(1 << n_sw);
+
+    let slot_fields: Vec<_> = prog.slots.iter().map(|s| field_name(&s.name)).collect();
+    let evolved: Vec<usize> = (0..prog.slots.len())
+        .filter(|&k| prog.slots[k].kind != SlotKind::Input)
+        .collect();
+    let evolved_fields: Vec<_> = evolved.iter().map(|&k| slot_fields[k].clone()).collect();
+    let slot_docs: Vec<String> = prog
+        .slots
+        .iter()
+        .map(|s| format!(" `{}` @ {} ({:?})", s.name, s.location.keyword(), s.kind))
+        .collect();
+    let allocs: Vec<TokenStream> = prog
+        .slots
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let loc = location(s.location);
+            let k = Literal::usize_unsuffixed(k);
+            quote! { alloc(#k, #loc) }
+        })
+        .collect();
+    let next_allocs: Vec<TokenStream> = evolved
+        .iter()
+        .map(|&k| {
+            let loc = location(prog.slots[k].location);
+            quote! { rt::Field::zeros(&grid, #loc, HALO) }
+        })
+        .collect();
+    let slot_indices: Vec<Literal> = (0..prog.slots.len())
+        .map(Literal::usize_unsuffixed)
+        .collect();
+    let derived_arms: Vec<TokenStream> = derived
+        .iter()
+        .enumerate()
+        .map(|(d, f)| {
+            let d = Literal::usize_unsuffixed(d);
+            let name = &f.name;
+            let r = ident("j");
+            let call = kernel::call_args(prog, f, &r, None);
+            quote! {
+                #d => {
+                    for j in 0..ny as isize {
+                        #name #args(HALO, nx + HALO, &inv, #(#call),*);
+                        for (o, v) in result.row_mut(j as usize).iter_mut().zip(&out[HALO..HALO + nx]) {
+                            *o = *v;
+                        }
+                    }
+                }
+            }
+        })
+        .collect();
+    let build_arms: Vec<TokenStream> = (0..(1usize << n_sw))
+        .map(|bits| {
+            let vals: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
+            quote! { (#(#vals,)*) => Box::new(#type_name::<T #(, #vals)*>::new(grid)) }
+        })
+        .collect();
+    let sw_reads: Vec<TokenStream> = (0..n_sw)
+        .map(|k| {
+            let k = Literal::usize_unsuffixed(k);
+            quote! { s(#k) }
+        })
+        .collect();
+    let stage_fns = stages.iter().map(|s| &s.tokens);
+    let update_fn = &update.tokens;
+    let derived_fns = derived.iter().map(|d| &d.tokens);
+    let ir_text = prog.print();
+    let source_text = prog.file.text.clone();
+    let mod_doc = format!(
+        " Generated by stagger from `{}`: model `{}`{}. Edit the model file, not this code.",
+        prog.file.name,
+        prog.name,
+        if prog.doc.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", prog.doc)
+        }
+    );
+    let type_doc = format!(
+        " The `{}` model, specialised for float type `T` and one value of each switch ({}).",
+        prog.name,
+        if n_sw == 0 {
+            "it has none".to_string()
+        } else {
+            prog.switches
+                .iter()
+                .map(|s| format!("`{}`", s.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
+    quote! {
+        #[doc = #mod_doc]
+        #[allow(unused_imports, unused_parens, unused_doc_comments, non_snake_case, clippy::all)]
+        pub mod #mod_name {
+            use ::stagger_runtime as rt;
+            use rt::Real;
+            use rt::rayon::prelude::*;
+
+            #include
+
+            /// The model file this module was generated from.
+            pub const SOURCE: &str = #source_text;
+            /// The stencil IR of the model, as text.
+            pub const IR: &str = #ir_text;
+            /// Halo width of every array.
+            pub const HALO: usize = #halo;
+
+            #info
+            #params
+
+            /// Which slots each specialisation allocates, indexed by the switch bits.
+            const SLOT_USED: [[bool; #n_slots]; #n_variants] = [#(#used_rows),*];
+
+            /// The current state: one array per slot.
+            pub struct State<T> {
+                #(#[doc = #slot_docs] pub #slot_fields: rt::Field<T>,)*
+            }
+
+            /// The next state of the evolved slots, written by the step.
+            struct Next<T> {
+                #(#evolved_fields: rt::Field<T>,)*
+            }
+
+            /// One band of rows of the next state, written by one task.
+            struct Band<'a, T> {
+                j0: usize,
+                j1: usize,
+                #(#evolved_fields: &'a mut [T],)*
+            }
+
+            #invariants
+
+            #(#stage_fns)*
+            #update_fn
+            #(#derived_fns)*
+            #sweep
+
+            #[doc = #type_doc]
+            pub struct #type_name #decl {
+                grid: rt::Grid,
+                /// Parameter values; change them between steps.
+                pub params: Params,
+                switches: [bool; #n_sw],
+                now: State<T>,
+                next: Next<T>,
+            }
+
+            impl #decl #type_name #ty {
+                const VARIANT: usize = #variant_expr;
+
+                /// A model on `grid` with default parameters and every field zero.
+                pub fn new(grid: rt::Grid) -> Self {
+                    let used = &SLOT_USED[Self::VARIANT];
+                    let alloc = |k: usize, loc: rt::Location| {
+                        if used[k] { rt::Field::zeros(&grid, loc, HALO) } else { rt::Field::unallocated(&grid, loc, HALO) }
+                    };
+                    Self {
+                        grid,
+                        params: Params::default(),
+                        switches: [#(#sw_idents),*],
+                        now: State { #(#slot_fields: #allocs,)* },
+                        next: Next { #(#evolved_fields: #next_allocs,)* },
+                    }
+                }
+
+                pub fn state(&self) -> &State<T> {
+                    &self.now
+                }
+
+                pub fn state_mut(&mut self) -> &mut State<T> {
+                    &mut self.now
+                }
+
+                /// Advances every evolved field from `t` by `dt`: one sweep over row
+                /// bands in parallel, then the new state becomes the current one.
+                pub fn advance(&mut self, t: f64, dt: f64) {
+                    let inv = invariants #args(&self.params, &self.grid, t, dt);
+                    let (nx, ny) = (self.grid.nx, self.grid.ny);
+                    let stride = nx + 2 * HALO;
+                    let rows = rt::bands::band_rows(ny);
+                    #(let mut #evolved_fields = rt::bands::split_rows(&mut self.next.#evolved_fields, rows).into_iter();)*
+                    let bands: Vec<Band<'_, T>> = (0..ny.div_ceil(rows))
+                        .map(|b| Band {
+                            j0: b * rows,
+                            j1: ((b + 1) * rows).min(ny),
+                            #(#evolved_fields: #evolved_fields.next().expect("one slice per band"),)*
+                        })
+                        .collect();
+                    let now = &self.now;
+                    bands.into_par_iter().for_each(|band| sweep_band #args(now, &inv, nx, stride, band));
+                    #(std::mem::swap(&mut self.now.#evolved_fields, &mut self.next.#evolved_fields);)*
+                }
+            }
+
+            impl #decl rt::Model<T> for #type_name #ty {
+                fn info(&self) -> &'static rt::ModelInfo {
+                    &INFO
+                }
+                fn grid(&self) -> &rt::Grid {
+                    &self.grid
+                }
+                fn switches(&self) -> &[bool] {
+                    &self.switches
+                }
+                fn params(&self) -> Vec<f64> {
+                    self.params.to_vec()
+                }
+                fn set_param(&mut self, index: usize, value: f64) {
+                    self.params.set(index, value)
+                }
+                fn slot(&self, index: usize) -> Option<&rt::Field<T>> {
+                    let f = match index {
+                        #(#slot_indices => &self.now.#slot_fields,)*
+                        _ => return None,
+                    };
+                    f.is_allocated().then_some(f)
+                }
+                fn slot_mut(&mut self, index: usize) -> Option<&mut rt::Field<T>> {
+                    let f = match index {
+                        #(#slot_indices => &mut self.now.#slot_fields,)*
+                        _ => return None,
+                    };
+                    if f.is_allocated() { Some(f) } else { None }
+                }
+                fn step(&mut self, t: f64, dt: f64) {
+                    self.advance(t, dt)
+                }
+                fn derived(&self, index: usize, t: f64) -> rt::ndarray::Array2<T> {
+                    let inv = invariants #args(&self.params, &self.grid, t, 0.0);
+                    let (nx, ny) = (self.grid.nx, self.grid.ny);
+                    let stride = nx + 2 * HALO;
+                    let now = &self.now;
+                    let mut result = rt::ndarray::Array2::from_elem((ny, nx), T::zero());
+                    let mut out = vec![T::zero(); stride];
+                    let out = &mut out[..];
+                    match index {
+                        #(#derived_arms)*
+                        _ => {}
+                    }
+                    result
+                }
+            }
+
+            /// The specialisation for these switch values (in declaration order;
+            /// missing ones are off), as a trait object.
+            pub fn build<T: rt::Real>(grid: rt::Grid, switches: &[bool]) -> Box<dyn rt::Model<T>> {
+                let s = |k: usize| switches.get(k).copied().unwrap_or(false);
+                match (#(#sw_reads,)*) {
+                    #(#build_arms,)*
+                }
+            }
+        }
+    }
+}
+
+/// Slots the step or any derived quantity reads or writes with these switches.
+fn used_with_derived(prog: &Program, switches: &[bool], derived: &[usize]) -> Vec<bool> {
+    let mut used = prog.used_slots(switches);
+    for &k in derived {
+        let root = prog.intermediates[k].value;
+        for (slot, _, _) in prog.footprint_with(root, switches) {
+            used[slot as usize] = true;
+        }
+    }
+    used
+}
+
+fn invariants_tokens(
+    prog: &Program,
+    g: &Generics,
+    inv: &mut Invariants,
+    holds: &[(usize, Vec<(StId, Option<crate::expr::Cond>)>)],
+) -> TokenStream {
+    // Every invariant the kernels use, with what it is built from, in order.
+    let mut roots: Vec<StId> = inv.names.keys().copied().collect();
+    for (_, times) in holds {
+        roots.extend(times.iter().map(|t| t.0));
+    }
+    let order = prog.arena.post_order(&roots);
+    let mut lets = Vec::new();
+    let mut fields = Vec::new();
+    let mut docs = Vec::new();
+    let value = |id: StId, inv: &mut Invariants| -> TokenStream {
+        match prog.arena.as_num(id) {
+            Some(v) => number(v),
+            None => {
+                let n = inv.name(prog, id);
+                quote! { #n }
+            }
+        }
+    };
+    for id in order {
+        if prog.arena.as_num(id).is_some() {
+            continue;
+        }
+        let node = prog.arena.node(id).clone();
+        let expr = match node {
+            Node::Param(k) => {
+                let f = field_name(&prog.params[k as usize].name);
+                quote! { T::lit(p.#f) }
+            }
+            Node::Spacing(a) => {
+                if a == 0 {
+                    quote! { T::lit(grid.dx) }
+                } else {
+                    quote! { T::lit(grid.dy) }
+                }
+            }
+            Node::Time => quote! { T::lit(t) },
+            Node::Neg(a) => {
+                let a = value(a, inv);
+                quote! { -#a }
+            }
+            Node::Bin(op, a, b) => {
+                let a = value(a, inv);
+                let b = value(b, inv);
+                match op {
+                    crate::expr::BinOp::Add => quote! { #a + #b },
+                    crate::expr::BinOp::Sub => quote! { #a - #b },
+                    crate::expr::BinOp::Mul => quote! { #a * #b },
+                    crate::expr::BinOp::Div => quote! { #a / #b },
+                }
+            }
+            Node::Pow(a, b) => {
+                let a = value(a, inv);
+                let b = value(b, inv);
+                quote! { #a.powf(#b) }
+            }
+            Node::Call(f, args) => {
+                let a = value(args[0], inv);
+                let m = ident(f.name());
+                match args.get(1) {
+                    Some(&b) => {
+                        let b = value(b, inv);
+                        quote! { #a.#m(#b) }
+                    }
+                    None => quote! { #a.#m() },
+                }
+            }
+            Node::Select(c, a, b) => {
+                let sw = const_generic(&prog.switches[c.switch as usize].name);
+                let cond = if c.negated {
+                    quote! { !#sw }
+                } else {
+                    quote! { #sw }
+                };
+                let a = value(a, inv);
+                let b = value(b, inv);
+                quote! { if #cond { #a } else { #b } }
+            }
+            Node::Num(_) | Node::Leaf(_) => unreachable!("invariants read no field"),
+        };
+        let n = inv.name(prog, id);
+        let doc = format!(" {}", prog.display(id));
+        lets.push(quote! { let #n: T = #expr; });
+        fields.push(n);
+        docs.push(doc);
+    }
+    let mut flags = Vec::new();
+    let mut flag_fields = Vec::new();
+    for (ui, times) in holds {
+        let flag = format_ident!("held_{}", ui);
+        let conds: Vec<TokenStream> = times
+            .iter()
+            .map(|(time, guard)| {
+                let tv = value(*time, inv);
+                let c = quote! { T::lit(t) < #tv };
+                match guard {
+                    Some(gd) => {
+                        let sw = const_generic(&prog.switches[gd.switch as usize].name);
+                        let gcond = if gd.negated {
+                            quote! { !#sw }
+                        } else {
+                            quote! { #sw }
+                        };
+                        quote! { (#gcond && #c) }
+                    }
+                    None => c,
+                }
+            })
+            .collect();
+        flags.push(quote! { let #flag = #(#conds)||*; });
+        let f = &prog.fields[prog.updates[*ui].field].name;
+        let doc = format!(" `{f}` is held at its old value during this step.");
+        flag_fields.push((flag, doc));
+    }
+    let flag_names: Vec<_> = flag_fields.iter().map(|f| f.0.clone()).collect();
+    let flag_docs: Vec<_> = flag_fields.iter().map(|f| f.1.clone()).collect();
+    let decl = &g.decl;
+    quote! {
+        /// Values that are the same at every point during one step.
+        #[derive(Clone, Copy)]
+        struct Invariants<T> {
+            /// The time step.
+            dt: T,
+            #(#[doc = #docs] #fields: T,)*
+            #(#[doc = #flag_docs] #flag_names: bool,)*
+        }
+
+        /// Computes the invariants of one step from the parameters, grid and time.
+        fn invariants #decl (p: &Params, grid: &rt::Grid, t: f64, dt: f64) -> Invariants<T> {
+            #(#lets)*
+            #(#flags)*
+            Invariants { dt: T::lit(dt), #(#fields,)* #(#flag_names,)* }
+        }
+    }
+}
+
+fn info_tokens(
+    prog: &Program,
+    sched: &Schedule,
+    source_path: Option<&str>,
+    derived: &[usize],
+) -> TokenStream {
+    let name = &prog.name;
+    let doc = &prog.doc;
+    let path = source_path.unwrap_or(&prog.file.name);
+    let per_slot_halo = prog.halo();
+    let params = prog.params.iter().map(|p| {
+        let (n, d, doc) = (&p.name, p.default, &p.doc);
+        quote! { rt::ParamInfo { name: #n, default: #d, doc: #doc } }
+    });
+    let switches = prog.switches.iter().map(|s| {
+        let (n, doc) = (&s.name, &s.doc);
+        quote! { rt::SwitchInfo { name: #n, doc: #doc } }
+    });
+    let slots = prog.slots.iter().enumerate().map(|(k, s)| {
+        let n = &s.name;
+        let field = &prog.fields[s.field];
+        let fname = &field.name;
+        let loc = location(s.location);
+        let kind = match s.kind {
+            SlotKind::State => quote! { rt::SlotKind::State },
+            SlotKind::Velocity => quote! { rt::SlotKind::Velocity },
+            SlotKind::Input => quote! { rt::SlotKind::Input },
+        };
+        let h = per_slot_halo[k];
+        let doc = &field.doc;
+        quote! { rt::SlotInfo { name: #n, field: #fname, location: #loc, kind: #kind, halo: #h, doc: #doc } }
+    });
+    let derived = derived.iter().map(|&k| {
+        let i = &prog.intermediates[k];
+        let n = &i.name;
+        let loc = location(i.location);
+        let e = i.is_energy;
+        quote! { rt::DerivedInfo { name: #n, location: #loc, is_energy: #e } }
+    });
+    let halo = sched.halo;
+    let square = prog.needs_square_cells;
+    let [sx, sy] = &prog.spacing_names;
+    quote! {
+        /// What the model file declares.
+        pub static INFO: rt::ModelInfo = rt::ModelInfo {
+            name: #name,
+            doc: #doc,
+            source_path: #path,
+            params: &[#(#params),*],
+            switches: &[#(#switches),*],
+            slots: &[#(#slots),*],
+            derived: &[#(#derived),*],
+            halo: #halo,
+            needs_square_cells: #square,
+            spacing: [#sx, #sy],
+        };
+    }
+}
+
+fn params_tokens(prog: &Program) -> TokenStream {
+    let fields: Vec<_> = prog.params.iter().map(|p| field_name(&p.name)).collect();
+    let defaults: Vec<f64> = prog.params.iter().map(|p| p.default).collect();
+    let docs: Vec<String> = prog
+        .params
+        .iter()
+        .map(|p| format!(" {} (default {})", p.doc, p.default))
+        .collect();
+    let idx: Vec<Literal> = (0..prog.params.len())
+        .map(Literal::usize_unsuffixed)
+        .collect();
+    quote! {
+        /// Runtime parameters, with the model file's defaults.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct Params {
+            #(#[doc = #docs] pub #fields: f64,)*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Params { #(#fields: #defaults,)* }
+            }
+        }
+
+        impl Params {
+            /// Values in declaration order.
+            pub fn to_vec(&self) -> Vec<f64> {
+                vec![#(self.#fields),*]
+            }
+
+            /// Sets the parameter with this declaration index; others are ignored.
+            pub fn set(&mut self, index: usize, value: f64) {
+                match index {
+                    #(#idx => self.#fields = value,)*
+                    _ => {}
+                }
+            }
+        }
+    }
+}
+
+/// Formats generated tokens as Rust source (for inspection and snapshots).
+pub fn pretty(tokens: &TokenStream) -> Result<String, String> {
+    let file: syn::File =
+        syn::parse2(tokens.clone()).map_err(|e| format!("generated code does not parse: {e}"))?;
+    Ok(prettyplease::unparse(&file))
+}

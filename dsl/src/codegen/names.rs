@@ -1,0 +1,142 @@
+//! Identifiers in generated code: derived from model names, never colliding with
+//! Rust keywords, with each other, or with the generator's own names.
+
+use proc_macro2::{Ident, Span};
+use std::collections::HashSet;
+
+const RUST_KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type",
+    "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+];
+
+/// Names the generator itself uses inside kernels.
+const INTERNAL: &[&str] = &[
+    "i", "i0", "i1", "j", "j0", "j1", "r", "o", "inv", "now", "band", "stride", "nx", "ny", "T",
+    "rt", "dt", "t",
+];
+
+/// `u.x` -> `u_x`; anything that is not an identifier character becomes `_`.
+pub fn sanitize(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while s.contains("__") {
+        s = s.replace("__", "_");
+    }
+    let s = s.trim_matches('_').to_string();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        format!("v_{s}")
+    } else {
+        s
+    }
+}
+
+pub fn ident(name: &str) -> Ident {
+    Ident::new(name, Span::call_site())
+}
+
+/// `phi` at (-1, 0) -> `phi_m1_0`; offset zero adds nothing.
+pub fn with_offset(base: &str, di: i32, dj: i32) -> String {
+    if (di, dj) == (0, 0) {
+        base.to_string()
+    } else {
+        format!("{base}_{}_{}", signed(di), signed(dj))
+    }
+}
+
+pub fn signed(v: i32) -> String {
+    match v {
+        0 => "0".into(),
+        v if v < 0 => format!("m{}", -v),
+        v => format!("p{v}"),
+    }
+}
+
+/// Hands out unique identifiers within one generated function.
+#[derive(Default)]
+pub struct Namer {
+    used: HashSet<String>,
+}
+
+impl Namer {
+    pub fn new() -> Self {
+        let mut n = Namer::default();
+        n.used.extend(INTERNAL.iter().map(|s| s.to_string()));
+        n
+    }
+
+    /// A fresh identifier close to `wanted`.
+    pub fn fresh(&mut self, wanted: &str) -> Ident {
+        let base = {
+            let s = sanitize(wanted);
+            if RUST_KEYWORDS.contains(&s.as_str()) {
+                format!("{s}_")
+            } else {
+                s
+            }
+        };
+        let mut name = base.clone();
+        let mut k = 1;
+        while self.used.contains(&name) {
+            k += 1;
+            name = format!("{base}_{k}");
+        }
+        self.used.insert(name.clone());
+        ident(&name)
+    }
+}
+
+/// A type or const-generic name: `fracture` -> `Fracture`, `thermal` -> `THERMAL`.
+pub fn camel(name: &str) -> String {
+    sanitize(name)
+        .split('_')
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let mut c = p.chars();
+            match c.next() {
+                Some(f) => f.to_ascii_uppercase().to_string() + c.as_str(),
+                None => String::new(),
+            }
+        })
+        .collect()
+}
+
+/// A struct field or method name for a model name: snake case, never a keyword.
+pub fn field_name(name: &str) -> Ident {
+    let s = sanitize(name);
+    if RUST_KEYWORDS.contains(&s.as_str()) {
+        ident(&format!("{s}_"))
+    } else {
+        ident(&s)
+    }
+}
+
+pub fn const_generic(name: &str) -> Ident {
+    ident(&sanitize(name).to_ascii_uppercase())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_avoid_keywords_and_each_other() {
+        let mut n = Namer::new();
+        assert_eq!(n.fresh("u.x").to_string(), "u_x");
+        assert_eq!(n.fresh("u.x").to_string(), "u_x_2");
+        assert_eq!(n.fresh("type").to_string(), "type_");
+        assert_eq!(n.fresh("i").to_string(), "i_2");
+        assert_eq!(with_offset("phi", -1, 0), "phi_m1_0");
+        assert_eq!(camel("allen_cahn"), "AllenCahn");
+    }
+}

@@ -1,0 +1,203 @@
+//! The reference interpreter: evaluates the stencil IR point by point, straight from
+//! its definition, with no schedule, buffers or parallelism. Slow and simple, it is
+//! what generated kernels are tested against.
+//!
+//! State layout is the runtime's: one `(ny + 2h) x (nx + 2h)` array per slot, element
+//! `[j + h, i + h]` holding point `(i, j)`; unused slots may be empty arrays.
+//!
+//! The update semantics here are the definition the code generator follows:
+//! - forward Euler: `x_new = x + dt * rate(old state)`;
+//! - second order, semi-implicit Euler: `v_new = v + dt * a(old)`, `u_new = u + dt * v_new`;
+//!   forward Euler: `u_new = u + dt * v`, `v_new = v + dt * a(old)`;
+//! - then the constraints in file order: `hold until T` keeps the old value (and old
+//!   velocity) while `t < T`; `irreversible below c` takes `min(new, old)` where
+//!   `old < c`; `clamp [lo, hi]` takes `min(max(new, lo), hi)`.
+
+use crate::expr::Node;
+use crate::module::Integrator;
+use crate::stencil::{Access, Constraint, Program, StId};
+use ndarray::Array2;
+use std::cell::RefCell;
+use std::collections::HashMap;
+
+pub struct Interpreter<'p> {
+    pub prog: &'p Program,
+    pub params: Vec<f64>,
+    pub spacing: [f64; 2],
+    pub switches: Vec<bool>,
+}
+
+/// The grid shape the arrays have.
+#[derive(Clone, Copy, Debug)]
+pub struct Shape {
+    pub nx: usize,
+    pub ny: usize,
+    pub halo: usize,
+}
+
+struct Point<'a> {
+    slots: &'a [Array2<f64>],
+    shape: Shape,
+    t: f64,
+    cache: RefCell<HashMap<(u32, isize, isize), f64>>,
+}
+
+impl<'p> Interpreter<'p> {
+    /// An interpreter with the model's default parameters and all switches off.
+    pub fn new(prog: &'p Program, dx: f64, dy: f64) -> Self {
+        Interpreter {
+            prog,
+            params: prog.params.iter().map(|p| p.default).collect(),
+            spacing: [dx, dy],
+            switches: vec![false; prog.switches.len()],
+        }
+    }
+
+    fn eval(&self, id: StId, i: isize, j: isize, p: &Point) -> f64 {
+        let arena = &self.prog.arena;
+        match arena.node(id) {
+            Node::Num(n) => n.0,
+            Node::Param(k) => self.params[*k as usize],
+            Node::Spacing(a) => self.spacing[*a as usize],
+            Node::Time => p.t,
+            Node::Neg(a) => -self.eval(*a, i, j, p),
+            Node::Bin(op, a, b) => op.apply(self.eval(*a, i, j, p), self.eval(*b, i, j, p)),
+            Node::Pow(a, b) => self.eval(*a, i, j, p).powf(self.eval(*b, i, j, p)),
+            Node::Call(f, args) => {
+                let x = self.eval(args[0], i, j, p);
+                let y = args.get(1).map_or(0.0, |b| self.eval(*b, i, j, p));
+                f.apply(x, y)
+            }
+            Node::Select(c, a, b) => {
+                if c.holds(&self.switches) {
+                    self.eval(*a, i, j, p)
+                } else {
+                    self.eval(*b, i, j, p)
+                }
+            }
+            Node::Leaf(Access::Read { slot, di, dj }) => {
+                let h = p.shape.halo as isize;
+                let (r, c) = (j + *dj as isize + h, i + *di as isize + h);
+                assert!(
+                    r >= 0
+                        && c >= 0
+                        && (r as usize) < p.shape.ny + 2 * p.shape.halo
+                        && (c as usize) < p.shape.nx + 2 * p.shape.halo,
+                    "read of slot {} at ({}, {}) is outside the halo",
+                    self.prog.slots[*slot as usize].name,
+                    i + *di as isize,
+                    j + *dj as isize
+                );
+                p.slots[*slot as usize][[r as usize, c as usize]]
+            }
+            Node::Leaf(Access::Inter { id: k, di, dj }) => {
+                let key = (*k, i + *di as isize, j + *dj as isize);
+                if let Some(v) = p.cache.borrow().get(&key) {
+                    return *v;
+                }
+                let v = self.eval(self.prog.intermediates[*k as usize].value, key.1, key.2, p);
+                p.cache.borrow_mut().insert(key, v);
+                v
+            }
+        }
+    }
+
+    /// One step: every update's rate at every interior point from the old state,
+    /// then the integrators and constraints. Halos must be filled.
+    pub fn step(&self, slots: &mut [Array2<f64>], shape: Shape, t: f64, dt: f64) {
+        let h = shape.halo;
+        let mut new_values: Vec<(u32, Array2<f64>)> = Vec::new();
+        {
+            let point = Point {
+                slots,
+                shape,
+                t,
+                cache: RefCell::new(HashMap::new()),
+            };
+            for u in &self.prog.updates {
+                let held = u.constraints.iter().any(|c| {
+                    c.guard.is_none_or(|g| g.holds(&self.switches))
+                        && matches!(c.kind, Constraint::HoldUntil { time } if t < self.eval(time, 0, 0, &point))
+                });
+                for (k, &rate) in u.rates.iter().enumerate() {
+                    let s = u.slots[k];
+                    let mut x_new = slots[s as usize].clone();
+                    let mut v_new = u.velocity.as_ref().map(|v| slots[v[k] as usize].clone());
+                    for j in 0..shape.ny {
+                        for i in 0..shape.nx {
+                            let (r, c) = (j + h, i + h);
+                            let x = slots[s as usize][[r, c]];
+                            let a = self.eval(rate, i as isize, j as isize, &point);
+                            let (mut xn, vn) = match (&u.velocity, u.integrator) {
+                                (None, _) => (x + dt * a, None),
+                                (Some(vs), integ) => {
+                                    let v = slots[vs[k] as usize][[r, c]];
+                                    let vn = v + dt * a;
+                                    let xn = match integ {
+                                        Integrator::SemiImplicitEuler => x + dt * vn,
+                                        Integrator::ForwardEuler => x + dt * v,
+                                    };
+                                    (xn, Some(vn))
+                                }
+                            };
+                            let mut vn = vn;
+                            if held {
+                                xn = x;
+                                vn = u.velocity.as_ref().map(|vs| slots[vs[k] as usize][[r, c]]);
+                            }
+                            for con in &u.constraints {
+                                if !con.guard.is_none_or(|g| g.holds(&self.switches)) {
+                                    continue;
+                                }
+                                match con.kind {
+                                    Constraint::HoldUntil { .. } => {}
+                                    Constraint::Irreversible { below } => {
+                                        if x < self.eval(below, 0, 0, &point) {
+                                            xn = xn.min(x);
+                                        }
+                                    }
+                                    Constraint::Clamp { lo, hi } => {
+                                        xn = xn
+                                            .max(self.eval(lo, 0, 0, &point))
+                                            .min(self.eval(hi, 0, 0, &point));
+                                    }
+                                }
+                            }
+                            x_new[[r, c]] = xn;
+                            if let (Some(vn), Some(vm)) = (vn, v_new.as_mut()) {
+                                vm[[r, c]] = vn;
+                            }
+                        }
+                    }
+                    new_values.push((s, x_new));
+                    if let (Some(vs), Some(vm)) = (&u.velocity, v_new) {
+                        new_values.push((vs[k], vm));
+                    }
+                }
+            }
+        }
+        for (s, a) in new_values {
+            slots[s as usize] = a;
+        }
+    }
+
+    /// A derived quantity on the interior, indexed `[j, i]`.
+    pub fn derived(
+        &self,
+        slots: &[Array2<f64>],
+        shape: Shape,
+        inter: usize,
+        t: f64,
+    ) -> Array2<f64> {
+        let point = Point {
+            slots,
+            shape,
+            t,
+            cache: RefCell::new(HashMap::new()),
+        };
+        let value = self.prog.intermediates[inter].value;
+        Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
+            self.eval(value, i as isize, j as isize, &point)
+        })
+    }
+}

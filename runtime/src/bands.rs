@@ -1,0 +1,49 @@
+//! Splitting the interior rows into bands for parallel sweeps.
+
+use crate::field::Field;
+use crate::real::Real;
+
+/// Rows per band: enough bands for every thread to get several (load balance), few
+/// enough that priming each band's row buffers stays cheap.
+pub fn band_rows(ny: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    (ny / (4 * threads)).clamp(4, 64).min(ny.max(1))
+}
+
+/// The interior rows of `field` cut into bands of `rows` rows (the last may be
+/// shorter), each a mutable slice of whole array rows.
+pub fn split_rows<T: Real>(field: &mut Field<T>, rows: usize) -> Vec<&mut [T]> {
+    let ny = field.ny();
+    let stride = field.stride();
+    field.rows_mut(0, ny).chunks_mut(rows * stride).collect()
+}
+
+/// The last few rows of an intermediate, reused in a ring as the sweep moves up:
+/// row `r` lives in slot `r mod rows`. Rows have the layout of field rows.
+pub struct RowRing<T> {
+    rows: usize,
+    stride: usize,
+    data: Vec<T>,
+}
+
+impl<T: Real> RowRing<T> {
+    pub fn new(rows: usize, stride: usize) -> Self {
+        RowRing {
+            rows,
+            stride,
+            data: vec![T::zero(); rows * stride],
+        }
+    }
+
+    #[inline]
+    pub fn row(&self, r: isize) -> &[T] {
+        let k = r.rem_euclid(self.rows as isize) as usize;
+        &self.data[k * self.stride..(k + 1) * self.stride]
+    }
+
+    #[inline]
+    pub fn row_mut(&mut self, r: isize) -> &mut [T] {
+        let k = r.rem_euclid(self.rows as isize) as usize;
+        &mut self.data[k * self.stride..(k + 1) * self.stride]
+    }
+}

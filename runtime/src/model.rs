@@ -1,0 +1,122 @@
+//! The interface every generated model implements, and its static description.
+
+use crate::field::Field;
+use crate::grid::{Grid, Location};
+use crate::real::Real;
+use ndarray::Array2;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlotKind {
+    /// Part of the evolved state.
+    State,
+    /// Velocity of a second-order field.
+    Velocity,
+    /// Prescribed by the scene.
+    Input,
+}
+
+#[derive(Debug)]
+pub struct ParamInfo {
+    pub name: &'static str,
+    pub default: f64,
+    pub doc: &'static str,
+}
+
+#[derive(Debug)]
+pub struct SwitchInfo {
+    pub name: &'static str,
+    pub doc: &'static str,
+}
+
+/// One scalar array of the model.
+#[derive(Debug)]
+pub struct SlotInfo {
+    /// `phi`, `u.x`, `v.y`.
+    pub name: &'static str,
+    /// The field it belongs to: `u` for `u.x` and for its velocity `v.x`.
+    pub field: &'static str,
+    pub location: Location,
+    pub kind: SlotKind,
+    /// How far outside the interior the step reads it.
+    pub halo: usize,
+    pub doc: &'static str,
+}
+
+/// A quantity the model can evaluate on request (its `let`s and energies).
+#[derive(Debug)]
+pub struct DerivedInfo {
+    pub name: &'static str,
+    pub location: Location,
+    pub is_energy: bool,
+}
+
+/// What the model file declared, for the runtime and for users.
+#[derive(Debug)]
+pub struct ModelInfo {
+    pub name: &'static str,
+    pub doc: &'static str,
+    /// Path of the model file the kernels were generated from.
+    pub source_path: &'static str,
+    pub params: &'static [ParamInfo],
+    pub switches: &'static [SwitchInfo],
+    pub slots: &'static [SlotInfo],
+    pub derived: &'static [DerivedInfo],
+    /// Halo width every array is allocated with.
+    pub halo: usize,
+    /// The model uses the nine-point Laplacian, which assumes `dx == dy`.
+    pub needs_square_cells: bool,
+    /// Names the model gives the grid spacings.
+    pub spacing: [&'static str; 2],
+}
+
+impl ModelInfo {
+    pub fn slot_index(&self, name: &str) -> Option<usize> {
+        self.slots.iter().position(|s| s.name == name)
+    }
+
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    pub fn switch_index(&self, name: &str) -> Option<usize> {
+        self.switches.iter().position(|p| p.name == name)
+    }
+}
+
+/// A generated model: state, parameters and a step. The kernels are specialised for
+/// one setting of the model's switches (see [`Model::switches`]).
+///
+/// The step reads the halos of the current state as they are: fill them (apply the
+/// boundary conditions) before each step. After a step the halos of the evolved
+/// fields are stale.
+pub trait Model<T: Real>: Send + Sync {
+    fn info(&self) -> &'static ModelInfo;
+    fn grid(&self) -> &Grid;
+    /// The switch values this instance was compiled for, in declaration order.
+    fn switches(&self) -> &[bool];
+    /// Parameter values in declaration order.
+    fn params(&self) -> Vec<f64>;
+    fn set_param(&mut self, index: usize, value: f64);
+    /// The array of a slot; `None` if this variant does not allocate it.
+    fn slot(&self, index: usize) -> Option<&Field<T>>;
+    fn slot_mut(&mut self, index: usize) -> Option<&mut Field<T>>;
+    /// Advances the evolved fields from time `t` by `dt`.
+    fn step(&mut self, t: f64, dt: f64);
+    /// Evaluates a derived quantity (by index into `info().derived`) at time `t` on
+    /// the interior, indexed `[j, i]`. Needs filled halos.
+    fn derived(&self, index: usize, t: f64) -> Array2<T>;
+
+    fn field(&self, name: &str) -> Option<&Field<T>> {
+        self.info().slot_index(name).and_then(|k| self.slot(k))
+    }
+
+    fn field_mut(&mut self, name: &str) -> Option<&mut Field<T>> {
+        self.info()
+            .slot_index(name)
+            .and_then(move |k| self.slot_mut(k))
+    }
+
+    fn param(&self, name: &str) -> Option<f64> {
+        self.info().param_index(name).map(|k| self.params()[k])
+    }
+}

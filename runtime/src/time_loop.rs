@@ -1,0 +1,72 @@
+//! Advancing a model: boundaries, steps, and a watch for blow-ups.
+
+use crate::boundary::Boundaries;
+use crate::model::Model;
+use crate::real::Real;
+use std::fmt;
+
+/// A field stopped being finite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlowUp {
+    pub step: u64,
+    pub time: f64,
+    pub slot: String,
+    pub i: usize,
+    pub j: usize,
+    pub value: f64,
+}
+
+impl fmt::Display for BlowUp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "the simulation blew up: `{}` is {} at point ({}, {}) after step {} (t = {})",
+            self.slot, self.value, self.i, self.j, self.step, self.time
+        )
+    }
+}
+
+impl std::error::Error for BlowUp {}
+
+/// The first non-finite value of any allocated slot.
+pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Result<(), BlowUp> {
+    for (k, info) in model.info().slots.iter().enumerate() {
+        if let Some(f) = model.slot(k)
+            && let Some((i, j, v)) = f.first_non_finite()
+        {
+            return Err(BlowUp {
+                step,
+                time,
+                slot: info.name.to_string(),
+                i,
+                j,
+                value: v.as_f64(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs `steps` steps of size `dt` from time `t0` (`t = t0 + n dt`, computed from
+/// the step count so it does not drift), filling halos before each step and after
+/// the last. Checks every `check_every` steps (and after the last) that the fields
+/// are finite; on a blow-up the model holds the state of the failing check.
+pub fn advance<T: Real>(
+    model: &mut dyn Model<T>,
+    bcs: &Boundaries,
+    t0: f64,
+    dt: f64,
+    steps: u64,
+    check_every: u64,
+) -> Result<f64, BlowUp> {
+    let check_every = check_every.max(1);
+    for n in 0..steps {
+        bcs.apply(model);
+        model.step(t0 + n as f64 * dt, dt);
+        if (n + 1) % check_every == 0 || n + 1 == steps {
+            check_finite(model, n + 1, t0 + (n + 1) as f64 * dt)?;
+        }
+    }
+    bcs.apply(model);
+    Ok(t0 + steps as f64 * dt)
+}

@@ -1,0 +1,187 @@
+//! Running generated models beside the reference interpreter.
+
+use stagger_dsl::interp::{Interpreter, Shape};
+use stagger_dsl::schedule::Strategy;
+use stagger_runtime::boundary::{self, Boundaries, Rule};
+use stagger_runtime::{Field, Model};
+
+/// A small deterministic generator (xorshift64*), so tests need no dependency.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    }
+}
+
+/// Fills every allocated slot (halo included) with values in `[lo, hi)` chosen per slot.
+pub fn randomize(model: &mut dyn Model<f64>, rng: &mut Rng, range: &dyn Fn(&str) -> (f64, f64)) {
+    let n = model.info().slots.len();
+    for k in 0..n {
+        let name = model.info().slots[k].name;
+        let (lo, hi) = range(name);
+        if let Some(f) = model.slot_mut(k) {
+            for v in f.array_mut().iter_mut() {
+                *v = rng.uniform(lo, hi);
+            }
+        }
+    }
+}
+
+/// The reference interpreter with its own copy of a model's state.
+pub struct Reference {
+    program: stagger_dsl::stencil::Program,
+    params: Vec<f64>,
+    switches: Vec<bool>,
+    spacing: [f64; 2],
+    pub fields: Vec<Option<Field<f64>>>,
+    shape: Shape,
+}
+
+impl Reference {
+    /// Compiles `source` (the model's text) and copies the model's state,
+    /// parameters and switches.
+    pub fn new(source: &str, model: &dyn Model<f64>) -> Self {
+        let compiled = stagger_dsl::compile("model.pf", source, Strategy::Fused)
+            .unwrap_or_else(|d| panic!("{d}"));
+        let grid = *model.grid();
+        let fields = (0..model.info().slots.len())
+            .map(|k| model.slot(k).cloned())
+            .collect();
+        Reference {
+            program: compiled.program,
+            params: model.params(),
+            switches: model.switches().to_vec(),
+            spacing: [grid.dx, grid.dy],
+            fields,
+            shape: Shape {
+                nx: grid.nx,
+                ny: grid.ny,
+                halo: model.info().halo,
+            },
+        }
+    }
+
+    pub fn apply(&mut self, bcs: &Boundaries, grid: &stagger_runtime::Grid) {
+        for (k, f) in self.fields.iter_mut().enumerate() {
+            if let Some(f) = f {
+                boundary::fill(f, grid, &bcs.rules[k]);
+            }
+        }
+    }
+
+    pub fn step(&mut self, t: f64, dt: f64) {
+        let interp = Interpreter {
+            prog: &self.program,
+            params: self.params.clone(),
+            spacing: self.spacing,
+            switches: self.switches.clone(),
+        };
+        let stride = self.shape.nx + 2 * self.shape.halo;
+        let mut arrays: Vec<_> = self
+            .fields
+            .iter()
+            .map(|f| match f {
+                Some(f) => f.array().clone(),
+                None => stagger_runtime::ndarray::Array2::zeros((1, stride)),
+            })
+            .collect();
+        interp.step(&mut arrays, self.shape, t, dt);
+        for (f, a) in self.fields.iter_mut().zip(arrays) {
+            if let Some(f) = f {
+                f.array_mut().assign(&a);
+            }
+        }
+    }
+
+    pub fn derived(&self, index: usize, t: f64) -> stagger_runtime::ndarray::Array2<f64> {
+        let interp = Interpreter {
+            prog: &self.program,
+            params: self.params.clone(),
+            spacing: self.spacing,
+            switches: self.switches.clone(),
+        };
+        let stride = self.shape.nx + 2 * self.shape.halo;
+        let arrays: Vec<_> = self
+            .fields
+            .iter()
+            .map(|f| match f {
+                Some(f) => f.array().clone(),
+                None => stagger_runtime::ndarray::Array2::zeros((1, stride)),
+            })
+            .collect();
+        // Derived outputs are the intermediates that come from a `let`, in order.
+        let inter = self
+            .program
+            .intermediates
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| matches!(i.origin, stagger_dsl::stencil::Origin::Let(_)))
+            .nth(index)
+            .expect("derived index in range")
+            .0;
+        interp.derived(&arrays, self.shape, inter, t)
+    }
+}
+
+/// Periodic on every side of every slot.
+pub fn periodic(model: &dyn Model<f64>) -> Boundaries {
+    Boundaries::uniform(model.info().slots.len(), Rule::Periodic)
+}
+
+/// Largest absolute difference between the interiors of two fields.
+pub fn max_diff(a: &Field<f64>, b: &Field<f64>) -> f64 {
+    a.interior()
+        .iter()
+        .zip(b.interior().iter())
+        .map(|(x, y)| if x == y { 0.0 } else { (x - y).abs() })
+        .fold(0.0, f64::max)
+}
+
+/// Runs `model` and the interpreter side by side for `steps` steps with periodic
+/// boundaries and returns, per slot, the largest difference at the end.
+pub fn run_beside_interpreter(
+    model: &mut dyn Model<f64>,
+    source: &str,
+    steps: usize,
+    dt: f64,
+) -> Vec<(String, f64)> {
+    let bcs = periodic(model);
+    let grid = *model.grid();
+    let mut reference = Reference::new(source, model);
+    for n in 0..steps {
+        let t = n as f64 * dt;
+        bcs.apply(model);
+        reference.apply(&bcs, &grid);
+        model.step(t, dt);
+        reference.step(t, dt);
+    }
+    let mut out = Vec::new();
+    for (k, info) in model.info().slots.iter().enumerate() {
+        if let (Some(a), Some(b)) = (model.slot(k), reference.fields[k].as_ref()) {
+            let d = max_diff(a, b);
+            // A NaN anywhere must fail the comparison, not pass it.
+            let finite = a.interior().iter().all(|v| v.is_finite());
+            out.push((
+                info.name.to_string(),
+                if finite { d } else { f64::INFINITY },
+            ));
+        }
+    }
+    out
+}

@@ -1,0 +1,85 @@
+//! Generated kernels against the reference interpreter, from random states.
+//!
+//! Both evaluate the same IR with the same `f64` operations in the same order (the
+//! IR fixes every operand order, rustc does not contract `a * b + c` into a fused
+//! multiply-add, and the schedule only decides what is stored, not how it is
+//! computed), so after any number of steps they agree bitwise: the tolerance is 0.
+
+use stagger_runtime::{Grid, Model};
+use stagger_tests::harness::{Rng, randomize, run_beside_interpreter};
+use stagger_tests::*;
+
+fn assert_bitwise(model: &mut dyn Model<f64>, source: &str, steps: usize, dt: f64) {
+    let diffs = run_beside_interpreter(model, source, steps, dt);
+    assert!(!diffs.is_empty());
+    for (slot, d) in diffs {
+        assert_eq!(
+            d, 0.0,
+            "slot {slot} differs from the interpreter by {d} after {steps} steps"
+        );
+    }
+}
+
+#[test]
+fn diffusion_matches_interpreter_bitwise() {
+    let grid = Grid::new(23, 17, 0.1, 0.1);
+    let mut m = diffusion::Diffusion::<f64>::new(grid);
+    m.params.kappa = 0.7;
+    randomize(&mut m, &mut Rng::new(1), &|_| (0.0, 1.0));
+    // dt below the explicit limit 0.375 dx^2 / kappa of the nine-point stencil.
+    assert_bitwise(&mut m, diffusion::SOURCE, 120, 0.004);
+}
+
+#[test]
+fn allen_cahn_matches_interpreter_bitwise_with_and_without_source() {
+    for source_on in [false, true] {
+        let grid = Grid::new(20, 24, 0.25, 0.25);
+        let mut m = allen_cahn::build::<f64>(grid, &[source_on]);
+        randomize(&mut *m, &mut Rng::new(2), &|_| (0.0, 1.0));
+        assert_bitwise(&mut *m, allen_cahn::SOURCE, 150, 0.01);
+    }
+}
+
+#[test]
+fn elastic_wave_matches_interpreter_bitwise() {
+    let grid = Grid::new(19, 21, 0.2, 0.2);
+    let mut m = elastic_wave::ElasticWave::<f64>::new(grid);
+    m.params.lambda = 1.3;
+    randomize(&mut m, &mut Rng::new(3), &|_| (-0.1, 0.1));
+    assert_bitwise(&mut m, elastic_wave::SOURCE, 200, 0.02);
+}
+
+#[test]
+fn elastic_wave_recompute_schedule_matches_interpreter_bitwise() {
+    let grid = Grid::new(19, 21, 0.2, 0.2);
+    let mut m = elastic_wave_recompute::ElasticWave::<f64>::new(grid);
+    randomize(&mut m, &mut Rng::new(3), &|_| (-0.1, 0.1));
+    assert_bitwise(&mut m, elastic_wave::SOURCE, 200, 0.02);
+}
+
+#[test]
+fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
+    for bits in 0..4 {
+        let switches = [bits & 1 != 0, bits & 2 != 0];
+        for recompute in [false, true] {
+            let grid = Grid::new(18, 16, 0.2, 0.2);
+            let mut m = if recompute {
+                fracture_recompute::build::<f64>(grid, &switches)
+            } else {
+                fracture::build::<f64>(grid, &switches)
+            };
+            // Exercise the constraints too: irreversibility where phi < 0.3, and a
+            // hold that ends part way through the run.
+            let info = m.info();
+            m.set_param(info.param_index("phi_heal").unwrap(), 0.3);
+            m.set_param(info.param_index("t_hold").unwrap(), 0.02);
+            randomize(&mut *m, &mut Rng::new(4 + bits), &|name| match name {
+                "phi" => (0.0, 1.0),
+                "dT" => (0.0, 0.01),
+                "f" => (0.0, 0.5),
+                _ => (-0.05, 0.05),
+            });
+            assert_bitwise(&mut *m, fracture::SOURCE, 110, 0.002);
+        }
+    }
+}

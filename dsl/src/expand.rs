@@ -121,7 +121,11 @@ impl<'a> Expander<'a> {
                 let_comps: Vec::new(),
                 updates: Vec::new(),
                 functions: Vec::new(),
-                arena: SymArena::new(),
+                arena: {
+                    let mut a = SymArena::new();
+                    a.leaves_by_span = true;
+                    a
+                },
             },
             consts: Vec::new(),
             let_decls: Vec::new(),
@@ -511,7 +515,20 @@ impl<'a> Expander<'a> {
 
     fn let_value(&mut self, k: usize, use_span: Span) -> Result<Value, ()> {
         match &self.let_state[k] {
-            Lazy::Done(v) => return Ok(v.clone()),
+            Lazy::Done(v) => {
+                // A leaf per use, carrying the span of the use for error messages.
+                let rank = v.rank;
+                let leaves = v.comps.clone();
+                let arena = &mut self.module.arena;
+                let comps = leaves
+                    .into_iter()
+                    .map(|leaf| {
+                        let l = arena.node(leaf).clone();
+                        arena.with_span(use_span, |a| a.intern(l))
+                    })
+                    .collect();
+                return Ok(Value { rank, comps });
+            }
             Lazy::Failed => return Err(()),
             Lazy::InProgress => {
                 let start = self.let_stack.iter().position(|&x| x == k).unwrap_or(0);
@@ -568,16 +585,17 @@ impl<'a> Expander<'a> {
             } else {
                 format!("{}.{c}", decl.name.name)
             };
-            self.module.let_comps.push(LetComp {
-                name,
-                let_index,
-                value: *value,
-            });
-            comps.push(ci);
             let leaf = self
                 .module
                 .arena
                 .with_span(decl.name.span, |a| a.leaf(SymLeaf::Let(ci)));
+            self.module.let_comps.push(LetComp {
+                name,
+                let_index,
+                value: *value,
+                leaf,
+            });
+            comps.push(ci);
             leaves.push(leaf);
         }
         self.module.lets.push(LetDef {
@@ -589,12 +607,11 @@ impl<'a> Expander<'a> {
             span: decl.name.span,
             comps,
         });
-        let out = Value {
+        self.let_state[k] = Lazy::Done(Value {
             rank: v.rank,
             comps: leaves,
-        };
-        self.let_state[k] = Lazy::Done(out.clone());
-        Ok(out)
+        });
+        self.let_value(k, use_span)
     }
 
     fn fn_body(&mut self, k: usize) -> Result<SymId, ()> {

@@ -220,9 +220,13 @@ impl<L: Leaf> Node<L> {
 pub struct Arena<L> {
     nodes: Vec<Node<L>>,
     spans: Vec<Span>,
-    interned: HashMap<Node<L>, Id<L>>,
+    interned: HashMap<(Node<L>, Option<Span>), Id<L>>,
     /// Span given to nodes built from now on.
     pub current_span: Span,
+    /// Keep leaves written at different places apart, so that each use of a name
+    /// keeps its own span for error messages (the symbolic stage wants this; the
+    /// stencil stage, where sharing is the point, does not).
+    pub leaves_by_span: bool,
 }
 
 impl<L: Leaf> Default for Arena<L> {
@@ -232,6 +236,7 @@ impl<L: Leaf> Default for Arena<L> {
             spans: Vec::new(),
             interned: HashMap::new(),
             current_span: Span::default(),
+            leaves_by_span: false,
         }
     }
 }
@@ -257,20 +262,18 @@ impl<L: Leaf> Arena<L> {
         self.nodes.is_empty()
     }
 
-    /// The handle of a leaf if it was ever built.
-    pub fn leaf_id(&self, leaf: &L) -> Option<Id<L>> {
-        self.interned.get(&Node::Leaf(leaf.clone())).copied()
-    }
-
     /// Interns a node as it is, without simplifying.
     pub fn intern(&mut self, node: Node<L>) -> Id<L> {
-        if let Some(&id) = self.interned.get(&node) {
+        let span =
+            (self.leaves_by_span && matches!(node, Node::Leaf(_))).then_some(self.current_span);
+        let key = (node, span);
+        if let Some(&id) = self.interned.get(&key) {
             return id;
         }
         let id = Id(self.nodes.len() as u32, PhantomData);
-        self.nodes.push(node.clone());
+        self.nodes.push(key.0.clone());
         self.spans.push(self.current_span);
-        self.interned.insert(node, id);
+        self.interned.insert(key, id);
         id
     }
 

@@ -88,6 +88,8 @@ pub struct LetComp {
     pub name: String,
     pub let_index: usize,
     pub value: SymId,
+    /// A leaf referring to this component, at its definition.
+    pub leaf: SymId,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

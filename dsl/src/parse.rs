@@ -37,7 +37,6 @@ fn syntax_error(e: pest::error::Error<Rule>) -> Diagnostic {
         pest::error::InputLocation::Pos(p) => (p, p + 1),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
-    let e = e.renamed_rules(|r| rule_name(*r).to_string());
     let expected = match &e.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => {
             let mut names: Vec<String> = positives

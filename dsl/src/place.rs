@@ -39,7 +39,8 @@ enum Natural {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum InterKey {
     Let(u32),
-    Anonymous(SymId),
+    /// Keyed by its placed value, so equal expressions written twice share one.
+    Anonymous(StId),
 }
 
 pub fn place(module: &Module) -> Result<Program, Vec<Diagnostic>> {
@@ -88,11 +89,10 @@ impl<'m> Placer<'m> {
     fn run(&mut self) {
         // Every located `let` is available as a derived output, used or not.
         for (c, comp) in self.m.let_comps.iter().enumerate() {
-            let leaf = self.m.arena.leaf_id(&SymLeaf::Let(c as u32));
-            let Some(leaf) = leaf else { continue };
+            let leaf = comp.leaf;
             match self.infer(leaf) {
                 Ok(Natural::At(loc)) => {
-                    if let Err(d) = self.intermediate(InterKey::Let(c as u32), leaf, loc) {
+                    if let Err(d) = self.let_intermediate(c as u32, loc) {
                         self.errors.push(d);
                     }
                 }
@@ -116,7 +116,17 @@ impl<'m> Placer<'m> {
             for &r in &u.rates {
                 match self.place(r, loc, 0, 0) {
                     Ok(id) => rates.push(id),
-                    Err(d) => self.errors.push(d),
+                    Err(d) => {
+                        let d = if d.span.start >= u.span.start && d.span.end <= u.span.end {
+                            d
+                        } else {
+                            d.note(
+                                u.span,
+                                format!("while placing this update at {}", loc.keyword()),
+                            )
+                        };
+                        self.errors.push(d);
+                    }
                 }
             }
             let mut constraints = Vec::new();
@@ -248,8 +258,20 @@ impl<'m> Placer<'m> {
         }
     }
 
+    /// How a value is named in a message: a field or let by its name, anything else
+    /// by its source text.
+    fn describe(&self, id: SymId) -> String {
+        match self.m.arena.node(id) {
+            Node::Leaf(SymLeaf::Slot(s)) => self.m.slots[*s as usize].name.clone(),
+            Node::Leaf(SymLeaf::Let(c)) => self.m.let_comps[*c as usize].name.clone(),
+            _ => {
+                let s = self.span(id);
+                self.m.file.text[s.start..s.end].to_string()
+            }
+        }
+    }
+
     fn mixed(&self, id: SymId, a: (Location, SymId), b: (Location, SymId)) -> Diagnostic {
-        let text = |s: Span| self.m.file.text[s.start..s.end].to_string();
         Diagnostic::new(
             ErrorKind::Location,
             self.span(id),
@@ -262,16 +284,16 @@ impl<'m> Placer<'m> {
         .label("mixed locations")
         .note(
             self.span(a.1),
-            format!("`{}` is at {}", text(self.span(a.1)), a.0.keyword()),
+            format!("`{}` is at {}", self.describe(a.1), a.0.keyword()),
         )
         .note(
             self.span(b.1),
-            format!("`{}` is at {}", text(self.span(b.1)), b.0.keyword()),
+            format!("`{}` is at {}", self.describe(b.1), b.0.keyword()),
         )
     }
 
     fn not_adjacent(&self, id: SymId, from: Location, to: Location) -> Diagnostic {
-        let text = &self.m.file.text[self.span(id).start..self.span(id).end];
+        let text = &self.describe(id);
         Diagnostic::new(
             ErrorKind::Location,
             self.span(id),
@@ -288,53 +310,61 @@ impl<'m> Placer<'m> {
         ))
     }
 
-    /// The intermediate that holds `value` at `loc`, created on first use.
-    fn intermediate(
-        &mut self,
-        key: InterKey,
-        value: SymId,
-        loc: Location,
-    ) -> Result<u32, Diagnostic> {
-        if let Some(&k) = self.inter_index.get(&(key, loc)) {
+    /// The intermediate of a `let` component at `loc`, created on first use.
+    fn let_intermediate(&mut self, c: u32, loc: Location) -> Result<u32, Diagnostic> {
+        if let Some(&k) = self.inter_index.get(&(InterKey::Let(c), loc)) {
             return Ok(k);
         }
-        let (def, name, span, origin, is_energy) = match key {
-            InterKey::Let(c) => {
-                let comp = &self.m.let_comps[c as usize];
-                let decl = &self.m.lets[comp.let_index];
-                (
-                    comp.value,
-                    comp.name.clone(),
-                    decl.span,
-                    Origin::Let(c),
-                    decl.is_energy,
-                )
-            }
-            InterKey::Anonymous(id) => {
-                let span = self.span(id);
-                let name = self.m.file.text[span.start..span.end]
-                    .split_whitespace()
-                    .collect::<Vec<_>>()
-                    .join(" ");
-                (id, name, span, Origin::Anonymous, false)
-            }
-        };
-        let placed = match key {
-            // The let's own definition, not the leaf that refers to it.
-            InterKey::Let(_) => self.place(def, loc, 0, 0)?,
-            InterKey::Anonymous(_) => self.place_inline(value, loc, 0, 0)?,
-        };
-        let k = self.prog.intermediates.len() as u32;
-        self.prog.intermediates.push(Intermediate {
+        let comp = &self.m.let_comps[c as usize];
+        let decl = &self.m.lets[comp.let_index];
+        let (name, span, is_energy, value) =
+            (comp.name.clone(), decl.span, decl.is_energy, comp.value);
+        let placed = self.place(value, loc, 0, 0)?;
+        let inter = Intermediate {
             name,
             location: loc,
             value: placed,
             span,
-            origin,
+            origin: Origin::Let(c),
             is_energy,
-        });
+        };
+        Ok(self.push_intermediate(InterKey::Let(c), inter))
+    }
+
+    /// The intermediate holding a named subexpression `id` (whose value is `value`)
+    /// at `loc`; the same expression written twice is computed once.
+    fn anonymous_intermediate(
+        &mut self,
+        id: SymId,
+        value: SymId,
+        loc: Location,
+    ) -> Result<u32, Diagnostic> {
+        let placed = self.place_inline(value, loc, 0, 0)?;
+        if let Some(&k) = self.inter_index.get(&(InterKey::Anonymous(placed), loc)) {
+            return Ok(k);
+        }
+        let span = self.span(id);
+        let name = self.m.file.text[span.start..span.end]
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        let inter = Intermediate {
+            name,
+            location: loc,
+            value: placed,
+            span,
+            origin: Origin::Anonymous,
+            is_energy: false,
+        };
+        Ok(self.push_intermediate(InterKey::Anonymous(placed), inter))
+    }
+
+    fn push_intermediate(&mut self, key: InterKey, inter: Intermediate) -> u32 {
+        let k = self.prog.intermediates.len() as u32;
+        let loc = inter.location;
+        self.prog.intermediates.push(inter);
         self.inter_index.insert((key, loc), k);
-        Ok(k)
+        k
     }
 
     fn place(&mut self, id: SymId, loc: Location, di: i32, dj: i32) -> Result<StId, Diagnostic> {
@@ -374,7 +404,7 @@ impl<'m> Placer<'m> {
                     self.place(value, loc, di, dj)
                 }
                 Natural::At(from) => {
-                    let k = self.intermediate(InterKey::Let(c), id, from)?;
+                    let k = self.let_intermediate(c, from)?;
                     self.moved(id, from, loc, di, dj, 1, &mut |p, i, j| {
                         Ok(p.prog.arena.leaf(Access::Inter {
                             id: k,
@@ -545,7 +575,7 @@ impl<'m> Placer<'m> {
                 if from.distance(loc) > max_distance {
                     return Err(self.not_adjacent(id, from, loc));
                 }
-                let k = self.intermediate(InterKey::Anonymous(id), value, from)?;
+                let k = self.anonymous_intermediate(id, value, from)?;
                 self.moved(id, from, loc, di, dj, max_distance, &mut |p, i, j| {
                     Ok(p.prog.arena.leaf(Access::Inter {
                         id: k,
@@ -576,7 +606,7 @@ impl<'m> Placer<'m> {
                 p.place(e, from, i, j)
             });
         }
-        let k = self.intermediate(InterKey::Anonymous(e), e, from)?;
+        let k = self.anonymous_intermediate(e, e, from)?;
         self.moved(e, from, loc, di, dj, max, &mut |p, i, j| {
             Ok(p.prog.arena.leaf(Access::Inter {
                 id: k,

@@ -1,0 +1,159 @@
+//! Every class of bad model file gives a message with file, line, column and a
+//! caret. The rendered text of each is a snapshot under `tests/errors/`; run with
+//! `UPDATE_SNAPSHOTS=1` to rewrite them after an intended change.
+
+use stagger_dsl::diagnostic::ErrorKind;
+use stagger_dsl::schedule::Strategy;
+
+const HEADER: &str = "model m\ngrid spacing dx, dy\nparam mu = 1\nswitch thermal\n\
+field u: vector @ vertex, order 2, velocity v\nfield phi: scalar @ cell, order 1\ninput dT: scalar @ cell if thermal\n\
+let eps @ cell = sym_grad(u)\n";
+
+/// Header plus the updates every valid model needs, plus `body`.
+fn model(body: &str) -> String {
+    format!("{HEADER}{body}")
+}
+
+const UPDATES: &str = "update u'' = div(eps)\nupdate phi' = lap9(phi)\n";
+
+fn cases() -> Vec<(&'static str, ErrorKind, String)> {
+    vec![
+        (
+            "syntax",
+            ErrorKind::Syntax,
+            model("update phi' = (phi + \n"),
+        ),
+        (
+            "syntax_missing_location",
+            ErrorKind::Syntax,
+            "model m\nfield a: scalar @ middle, order 1\n".to_string(),
+        ),
+        (
+            "unknown_name",
+            ErrorKind::UnknownName,
+            model(&format!("{UPDATES}let e = lap9(phii)\n")),
+        ),
+        (
+            "unknown_function",
+            ErrorKind::UnknownName,
+            model(&format!("{UPDATES}let e = lapl(phi)\n")),
+        ),
+        (
+            "location_mixed",
+            ErrorKind::Location,
+            model(&format!("{UPDATES}let q = phi + u.x\n")),
+        ),
+        (
+            "location_not_adjacent",
+            ErrorKind::Location,
+            model("update u'' = div(eps) + phi u\nupdate phi' = lap9(phi)\n"),
+        ),
+        (
+            "rank_mismatch",
+            ErrorKind::Rank,
+            model("update u'' = div(eps)\nupdate phi' = phi + u\n"),
+        ),
+        (
+            "rank_component",
+            ErrorKind::Rank,
+            model(&format!("{UPDATES}let q = phi.x\n")),
+        ),
+        (
+            "assign_derived",
+            ErrorKind::Role,
+            model(&format!("{UPDATES}update eps' = eps\n")),
+        ),
+        (
+            "update_input",
+            ErrorKind::Role,
+            model(&format!("{UPDATES}update dT' = 0\n")),
+        ),
+        (
+            "duplicate",
+            ErrorKind::Duplicate,
+            model(&format!("{UPDATES}param mu = 2\n")),
+        ),
+        (
+            "duplicate_update",
+            ErrorKind::Duplicate,
+            model(&format!("{UPDATES}update phi' = 0\n")),
+        ),
+        (
+            "cycle",
+            ErrorKind::Cycle,
+            model(&format!("{UPDATES}let a = b + 1\nlet b = 2 a\n")),
+        ),
+        (
+            "arity",
+            ErrorKind::Arity,
+            model(&format!("{UPDATES}let q = tanh(phi, phi)\n")),
+        ),
+        (
+            "missing_update",
+            ErrorKind::Role,
+            model("update u'' = div(eps)\n"),
+        ),
+        (
+            "wrong_order",
+            ErrorKind::Role,
+            model("update u' = div(eps)\nupdate phi' = lap9(phi)\n"),
+        ),
+        (
+            "input_outside_switch",
+            ErrorKind::Role,
+            model("update u'' = div(eps)\nupdate phi' = lap9(phi) - dT\n"),
+        ),
+        (
+            "location_no_placement",
+            ErrorKind::Location,
+            model("update u'' = div(sym_grad(u))\nupdate phi' = lap9(phi)\n"),
+        ),
+        (
+            "derivative_not_pointwise",
+            ErrorKind::Invalid,
+            model(&format!(
+                "{UPDATES}energy E = ddx(phi)^2\nlet s = d(E)/d(phi)\n"
+            )),
+        ),
+    ]
+}
+
+#[test]
+fn every_error_class_renders_with_line_column_and_caret() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/errors");
+    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    let mut failures = Vec::new();
+    for (name, kind, text) in cases() {
+        let result = stagger_dsl::compile(&format!("{name}.pf"), &text, Strategy::Fused);
+        let Err(d) = result else {
+            failures.push(format!("{name}: compiled without error"));
+            continue;
+        };
+        if !d.kinds().contains(&kind) {
+            failures.push(format!("{name}: expected {kind:?}, got {:?}", d.kinds()));
+        }
+        let rendered = d.render();
+        // file:line:column, then the source line, then a caret under it
+        assert!(
+            rendered.contains(&format!("--> {name}.pf:")),
+            "{name}: no location in\n{rendered}"
+        );
+        assert!(rendered.contains('^'), "{name}: no caret in\n{rendered}");
+        let path = format!("{dir}/{name}.txt");
+        if update {
+            std::fs::create_dir_all(dir).unwrap();
+            std::fs::write(&path, &rendered).unwrap();
+        } else {
+            match std::fs::read_to_string(&path) {
+                Ok(expected) if expected == rendered => {}
+                Ok(expected) => failures.push(format!(
+                    "{name}: rendering changed\n--- expected\n{expected}--- got\n{rendered}"
+                )),
+                Err(_) => failures.push(format!(
+                    "{name}: no snapshot at {path}; run with UPDATE_SNAPSHOTS=1"
+                )),
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

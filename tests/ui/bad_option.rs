@@ -1,0 +1,2 @@
+stagger_macros::model!("cycle.pf", schedule = "fastest");
+fn main() {}

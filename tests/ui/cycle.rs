@@ -1,0 +1,2 @@
+stagger_macros::model!("cycle.pf");
+fn main() {}

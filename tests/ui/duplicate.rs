@@ -1,0 +1,2 @@
+stagger_macros::model!("duplicate.pf");
+fn main() {}

@@ -1,0 +1,2 @@
+stagger_macros::model!("location_mismatch.pf");
+fn main() {}

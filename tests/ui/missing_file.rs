@@ -1,0 +1,2 @@
+stagger_macros::model!("no_such_model.pf");
+fn main() {}

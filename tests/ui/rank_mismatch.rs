@@ -1,0 +1,2 @@
+stagger_macros::model!("rank_mismatch.pf");
+fn main() {}

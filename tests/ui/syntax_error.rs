@@ -1,0 +1,2 @@
+stagger_macros::model!("syntax_error.pf");
+fn main() {}

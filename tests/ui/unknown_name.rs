@@ -1,0 +1,2 @@
+stagger_macros::model!("unknown_name.pf");
+fn main() {}

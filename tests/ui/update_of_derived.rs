@@ -1,0 +1,2 @@
+stagger_macros::model!("update_of_derived.pf");
+fn main() {}

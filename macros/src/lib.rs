@@ -106,12 +106,11 @@ fn expand(
     let span = args.path.span();
     let tried = candidates(Path::new(&written));
     let Some(path) = tried.iter().find(|p| p.is_file()) else {
-        let list: Vec<String> = tried.iter().map(|p| format!("  {}", p.display())).collect();
         return Err(error(
             span,
             &format!(
-                "cannot find model file `{written}`; looked in:\n{}",
-                list.join("\n")
+                "cannot find model file `{written}`: looked next to this source file, in the \
+                 crate root and in the directories above it"
             ),
         ));
     };

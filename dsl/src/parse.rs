@@ -32,6 +32,15 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
     Ok(Model { name, doc, items })
 }
 
+/// Parses a lone expression in the model language (scene files use these for
+/// initial conditions). Spans are byte offsets into `text`.
+pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
+    let mut pairs = ModelParser::parse(Rule::expression, text).map_err(syntax_error)?;
+    let top = pairs.next().expect("the expression rule yields one pair");
+    let e = top.into_inner().next().expect("grammar: an expression");
+    Ok(expr(e))
+}
+
 fn syntax_error(e: pest::error::Error<Rule>) -> Diagnostic {
     let (start, end) = match e.location {
         pest::error::InputLocation::Pos(p) => (p, p + 1),

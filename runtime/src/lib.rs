@@ -24,3 +24,9 @@ pub use real::Real;
 /// Re-exported for generated code, so a model crate needs no direct dependency.
 pub use ndarray;
 pub use rayon;
+pub mod cli;
+pub mod expression;
+pub mod output;
+pub mod runner;
+pub mod scene;
+pub mod tip;

@@ -1,0 +1,379 @@
+//! The fracture scheme written by hand from the source document, for tests and
+//! benchmarks: plain loops, two passes per step.
+//!
+//! Pass 1 computes, for every cell `(x, y)`, the edge averages of the displacement
+//! (eqs 2.2.4-2.2.5), the strains (2.2.6), the stresses (2.2.7), `g(phi)` (2.1.4)
+//! and the elastic energy (2.1.8), and stores them. Pass 2 computes, for every
+//! vertex, the accelerations from the averaged `g` and stresses (2.2.8-2.2.16) with
+//! the damping of 4.1.5-4.1.6 and steps `v`, `u` (2.2.18-2.2.21); and for every cell
+//! the rate of the phase field (2.1.9, with the Laplacian 2.2.17) and steps `phi`
+//! (2.2.22). It stores the same state as the generated `fracture` model, so both run
+//! on the same runtime.
+//!
+//! Choices the document leaves open follow `models/fracture.pf`: the broken-material
+//! damping uses the four-cell average of `phi` at the vertex; `phi` is held while
+//! `t < t_hold`; where `phi < phi_heal` it may not increase.
+
+use ndarray::Array2;
+use rayon::prelude::*;
+use stagger_runtime::{Field, Grid, Location, Model, ModelInfo};
+
+/// Parameters in the order of `fracture.pf`.
+#[derive(Clone, Debug)]
+pub struct Params {
+    pub lambda: f64,
+    pub mu: f64,
+    pub alpha: f64,
+    pub ec: f64,
+    pub d: f64,
+    pub c_broken: f64,
+    pub t_hold: f64,
+    pub phi_heal: f64,
+}
+
+pub struct HandFracture {
+    grid: Grid,
+    pub p: Params,
+    switches: [bool; 2],
+    h: usize,
+    /// ux uy vx vy phi dT f, as the generated model orders its slots.
+    fields: Vec<Field<f64>>,
+    next: Vec<Field<f64>>,
+    // pass-1 results, on cells -1..nx by -1..ny (full arrays with the halo)
+    sxx: Array2<f64>,
+    sxy: Array2<f64>,
+    syy: Array2<f64>,
+    gg: Array2<f64>,
+    eel: Array2<f64>,
+}
+
+const UX: usize = 0;
+const UY: usize = 1;
+const VX: usize = 2;
+const VY: usize = 3;
+const PHI: usize = 4;
+const DT: usize = 5;
+const F: usize = 6;
+
+fn info() -> &'static ModelInfo {
+    &crate::fracture::INFO
+}
+
+impl HandFracture {
+    pub fn new(grid: Grid, thermal: bool, damping: bool) -> Self {
+        let h = 1;
+        let locs = [
+            Location::Vertex,
+            Location::Vertex,
+            Location::Vertex,
+            Location::Vertex,
+            Location::Cell,
+            Location::Cell,
+            Location::Vertex,
+        ];
+        let used = [true, true, true, true, true, thermal, damping];
+        let fields: Vec<Field<f64>> = locs
+            .iter()
+            .zip(used)
+            .map(|(&l, u)| {
+                if u {
+                    Field::zeros(&grid, l, h)
+                } else {
+                    Field::unallocated(&grid, l, h)
+                }
+            })
+            .collect();
+        let next = locs[..5]
+            .iter()
+            .map(|&l| Field::zeros(&grid, l, h))
+            .collect();
+        let shape = (grid.ny + 2 * h, grid.nx + 2 * h);
+        let d = info().params;
+        HandFracture {
+            grid,
+            p: Params {
+                lambda: d[0].default,
+                mu: d[1].default,
+                alpha: d[2].default,
+                ec: d[3].default,
+                d: d[4].default,
+                c_broken: d[5].default,
+                t_hold: d[6].default,
+                phi_heal: d[7].default,
+            },
+            switches: [thermal, damping],
+            h,
+            fields,
+            next,
+            sxx: Array2::zeros(shape),
+            sxy: Array2::zeros(shape),
+            syy: Array2::zeros(shape),
+            gg: Array2::zeros(shape),
+            eel: Array2::zeros(shape),
+        }
+    }
+
+    /// Pass 1: strains, stresses, g and energy on every cell with a full set of
+    /// corner vertices (array rows and columns `0 .. n + 2h - 1`).
+    fn cells(&mut self) {
+        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha);
+        let k = lambda + mu;
+        let (dx, dy) = (self.grid.dx, self.grid.dy);
+        let thermal = self.switches[0];
+        let w = self.grid.nx + 2 * self.h;
+        let rows = self.grid.ny + 2 * self.h;
+        let ux = self.fields[UX].array();
+        let uy = self.fields[UY].array();
+        let phi = self.fields[PHI].array();
+        let dtemp = self.fields[DT].array();
+        let out = (
+            &mut self.sxx,
+            &mut self.sxy,
+            &mut self.syy,
+            &mut self.gg,
+            &mut self.eel,
+        );
+        let (sxx, sxy, syy, gg, eel) = out;
+        let slices = sxx
+            .as_slice_mut()
+            .unwrap()
+            .par_chunks_mut(w)
+            .zip(sxy.as_slice_mut().unwrap().par_chunks_mut(w))
+            .zip(syy.as_slice_mut().unwrap().par_chunks_mut(w))
+            .zip(gg.as_slice_mut().unwrap().par_chunks_mut(w))
+            .zip(eel.as_slice_mut().unwrap().par_chunks_mut(w))
+            .enumerate();
+        slices.for_each(|(r, ((((sxx, sxy), syy), gg), eel))| {
+            if r + 1 >= rows {
+                return;
+            }
+            for c in 0..w - 1 {
+                // eqs 2.2.4-2.2.5: averages on the edge midpoints of cell (c, r)
+                let ux_right = 0.5 * (ux[[r, c + 1]] + ux[[r + 1, c + 1]]);
+                let ux_left = 0.5 * (ux[[r, c]] + ux[[r + 1, c]]);
+                let ux_up = 0.5 * (ux[[r + 1, c]] + ux[[r + 1, c + 1]]);
+                let ux_down = 0.5 * (ux[[r, c]] + ux[[r, c + 1]]);
+                let uy_right = 0.5 * (uy[[r, c + 1]] + uy[[r + 1, c + 1]]);
+                let uy_left = 0.5 * (uy[[r, c]] + uy[[r + 1, c]]);
+                let uy_up = 0.5 * (uy[[r + 1, c]] + uy[[r + 1, c + 1]]);
+                let uy_down = 0.5 * (uy[[r, c]] + uy[[r, c + 1]]);
+                // eq 2.2.6
+                let exx = (ux_right - ux_left) / dx;
+                let eyy = (uy_up - uy_down) / dy;
+                let exy = 0.5 * ((ux_up - ux_down) / dy + (uy_right - uy_left) / dx);
+                // eq 2.2.7 (K alpha dT only with the thermal load)
+                let th = if thermal {
+                    k * alpha * dtemp[[r, c]]
+                } else {
+                    0.0
+                };
+                let tr = exx + eyy;
+                sxx[c] = lambda * tr + 2.0 * mu * exx - th;
+                syy[c] = lambda * tr + 2.0 * mu * eyy - th;
+                sxy[c] = 2.0 * mu * exy;
+                // eq 2.1.4
+                let p = phi[[r, c]];
+                gg[c] = 4.0 * p * p * p - 3.0 * p * p * p * p;
+                // eq 2.1.8
+                let a = tr - if thermal { alpha * dtemp[[r, c]] } else { 0.0 };
+                eel[c] = 0.5 * k * a * a + mu * (2.0 * exy * exy + 0.5 * (exx - eyy) * (exx - eyy));
+            }
+        });
+    }
+
+    /// Pass 2: vertices and cells of the interior.
+    fn update(&mut self, t: f64, dt: f64) {
+        let p = self.p.clone();
+        let (dx, dy) = (self.grid.dx, self.grid.dy);
+        let damping = self.switches[1];
+        let h = self.h;
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let w = nx + 2 * h;
+        let held = t < p.t_hold;
+        let (sxx, sxy, syy, gg, eel) = (&self.sxx, &self.sxy, &self.syy, &self.gg, &self.eel);
+        let f = &self.fields;
+        let (ux, uy, vx, vy, phi, fd) = (
+            f[UX].array(),
+            f[UY].array(),
+            f[VX].array(),
+            f[VY].array(),
+            f[PHI].array(),
+            f[F].array(),
+        );
+        let [nux, nuy, nvx, nvy, nphi] = &mut self.next[..] else {
+            unreachable!()
+        };
+        let rows = nux
+            .rows_mut(0, ny)
+            .par_chunks_mut(w)
+            .zip(nuy.rows_mut(0, ny).par_chunks_mut(w))
+            .zip(nvx.rows_mut(0, ny).par_chunks_mut(w))
+            .zip(nvy.rows_mut(0, ny).par_chunks_mut(w))
+            .zip(nphi.rows_mut(0, ny).par_chunks_mut(w))
+            .enumerate();
+        rows.for_each(|(j, ((((oux, ouy), ovx), ovy), ophi))| {
+            let r = j + h;
+            for c in h..h + nx {
+                // Vertex (c, r) is surrounded by cells (c-1, r-1) (c, r-1) (c-1, r) (c, r).
+                // eqs 2.2.9-2.2.10, 2.2.13-2.2.14
+                let g_right = 0.5 * (gg[[r, c]] + gg[[r - 1, c]]);
+                let g_left = 0.5 * (gg[[r, c - 1]] + gg[[r - 1, c - 1]]);
+                let g_up = 0.5 * (gg[[r, c]] + gg[[r, c - 1]]);
+                let g_down = 0.5 * (gg[[r - 1, c]] + gg[[r - 1, c - 1]]);
+                let sxx_right = 0.5 * (sxx[[r, c]] + sxx[[r - 1, c]]);
+                let sxx_left = 0.5 * (sxx[[r, c - 1]] + sxx[[r - 1, c - 1]]);
+                let syx_right = 0.5 * (sxy[[r, c]] + sxy[[r - 1, c]]);
+                let syx_left = 0.5 * (sxy[[r, c - 1]] + sxy[[r - 1, c - 1]]);
+                let syy_up = 0.5 * (syy[[r, c]] + syy[[r, c - 1]]);
+                let syy_down = 0.5 * (syy[[r - 1, c]] + syy[[r - 1, c - 1]]);
+                let sxy_up = 0.5 * (sxy[[r, c]] + sxy[[r, c - 1]]);
+                let sxy_down = 0.5 * (sxy[[r - 1, c]] + sxy[[r - 1, c - 1]]);
+                // eqs 2.2.8, 2.2.11-2.2.12, 2.2.15-2.2.16
+                let mut ax = (g_right * sxx_right - g_left * sxx_left) / dx
+                    + (g_up * sxy_up - g_down * sxy_down) / dy;
+                let mut ay = (g_up * syy_up - g_down * syy_down) / dy
+                    + (g_right * syx_right - g_left * syx_left) / dx;
+                if damping {
+                    // eqs 4.1.5-4.1.6, with phi averaged over the four cells
+                    let phi_v = 0.25
+                        * (phi[[r, c]] + phi[[r - 1, c]] + phi[[r, c - 1]] + phi[[r - 1, c - 1]]);
+                    let c_damp = fd[[r, c]] + p.c_broken * (1.0 - phi_v);
+                    ax -= c_damp * vx[[r, c]];
+                    ay -= c_damp * vy[[r, c]];
+                }
+                // eqs 2.2.18-2.2.21
+                let vx_new = vx[[r, c]] + ax * dt;
+                let vy_new = vy[[r, c]] + ay * dt;
+                ovx[c] = vx_new;
+                ovy[c] = vy_new;
+                oux[c] = ux[[r, c]] + vx_new * dt;
+                ouy[c] = uy[[r, c]] + vy_new * dt;
+
+                // Cell (c, r): eq 2.2.17
+                let q = |dc: isize, dr: isize| {
+                    phi[[(r as isize + dr) as usize, (c as isize + dc) as usize]]
+                };
+                let lap = (q(-1, -1) + 4.0 * q(-1, 0) + 4.0 * q(1, 0) + q(1, 1) - 20.0 * q(0, 0)
+                    + q(1, -1)
+                    + 4.0 * q(0, -1)
+                    + 4.0 * q(0, 1)
+                    + q(-1, 1))
+                    / (6.0 * dx * dx);
+                let ph = q(0, 0);
+                let v_prime = 0.5 * ph - 1.5 * ph * ph + ph * ph * ph;
+                let g_prime = 12.0 * ph * ph - 12.0 * ph * ph * ph;
+                // eq 2.1.9
+                let rate = p.d * lap - v_prime - 0.5 * p.mu * g_prime * (eel[[r, c]] - p.ec);
+                // eq 2.2.22, then the start-up hold and irreversibility
+                let mut new = ph + rate * dt;
+                if held {
+                    new = ph;
+                }
+                if ph < p.phi_heal {
+                    new = new.min(ph);
+                }
+                ophi[c] = new;
+            }
+        });
+        for k in 0..5 {
+            std::mem::swap(&mut self.fields[k], &mut self.next[k]);
+        }
+    }
+}
+
+impl Model<f64> for HandFracture {
+    fn info(&self) -> &'static ModelInfo {
+        info()
+    }
+    fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    fn switches(&self) -> &[bool] {
+        &self.switches
+    }
+    fn params(&self) -> Vec<f64> {
+        let p = &self.p;
+        vec![
+            p.lambda, p.mu, p.alpha, p.ec, p.d, p.c_broken, p.t_hold, p.phi_heal,
+        ]
+    }
+    fn set_param(&mut self, index: usize, value: f64) {
+        let p = &mut self.p;
+        let slot = match index {
+            0 => &mut p.lambda,
+            1 => &mut p.mu,
+            2 => &mut p.alpha,
+            3 => &mut p.ec,
+            4 => &mut p.d,
+            5 => &mut p.c_broken,
+            6 => &mut p.t_hold,
+            7 => &mut p.phi_heal,
+            _ => return,
+        };
+        *slot = value;
+    }
+    fn slot(&self, index: usize) -> Option<&Field<f64>> {
+        self.fields.get(index).filter(|f| f.is_allocated())
+    }
+    fn slot_mut(&mut self, index: usize) -> Option<&mut Field<f64>> {
+        self.fields.get_mut(index).filter(|f| f.is_allocated())
+    }
+    fn step(&mut self, t: f64, dt: f64) {
+        self.cells();
+        self.update(t, dt);
+    }
+    fn derived(&self, index: usize, _t: f64) -> Array2<f64> {
+        let name = info().derived[index].name;
+        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha);
+        let k = lambda + mu;
+        let (dx, dy) = (self.grid.dx, self.grid.dy);
+        let h = self.h;
+        let f = &self.fields;
+        let (ux, uy, dtemp) = (f[UX].array(), f[UY].array(), f[DT].array());
+        let thermal = self.switches[0];
+        Array2::from_shape_fn((self.grid.ny, self.grid.nx), |(j, i)| {
+            let (r, c) = (j + h, i + h);
+            let exx = (0.5 * (ux[[r, c + 1]] + ux[[r + 1, c + 1]])
+                - 0.5 * (ux[[r, c]] + ux[[r + 1, c]]))
+                / dx;
+            let eyy = (0.5 * (uy[[r + 1, c]] + uy[[r + 1, c + 1]])
+                - 0.5 * (uy[[r, c]] + uy[[r, c + 1]]))
+                / dy;
+            let exy = 0.5
+                * ((0.5 * (ux[[r + 1, c]] + ux[[r + 1, c + 1]])
+                    - 0.5 * (ux[[r, c]] + ux[[r, c + 1]]))
+                    / dy
+                    + (0.5 * (uy[[r, c + 1]] + uy[[r + 1, c + 1]])
+                        - 0.5 * (uy[[r, c]] + uy[[r + 1, c]]))
+                        / dx);
+            let theta = if thermal { alpha * dtemp[[r, c]] } else { 0.0 };
+            let tr = exx + eyy;
+            match name {
+                "K" => k,
+                "eps.xx" => exx,
+                "eps.xy" => exy,
+                "eps.yy" => eyy,
+                "theta" => theta,
+                "E_el" => {
+                    0.5 * k * (tr - theta) * (tr - theta)
+                        + mu * (2.0 * exy * exy + 0.5 * (exx - eyy) * (exx - eyy))
+                }
+                "sigma.xx" => lambda * tr + 2.0 * mu * exx - k * theta,
+                "sigma.xy" => 2.0 * mu * exy,
+                "sigma.yy" => lambda * tr + 2.0 * mu * eyy - k * theta,
+                // A quantity added to the model file that this kernel does not know:
+                // visible as NaN (the test against the generated model fails), not zero.
+                _ => f64::NAN,
+            }
+        })
+    }
+}
+
+/// Builds the hand-written model for the switch values (thermal, damping).
+pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
+    Box::new(HandFracture::new(
+        grid,
+        switches.first().copied().unwrap_or(false),
+        switches.get(1).copied().unwrap_or(false),
+    ))
+}

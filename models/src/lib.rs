@@ -1,0 +1,26 @@
+//! The shipped models: `fracture.pf` (the thesis' phase-field crack model) compiled
+//! by the macro, the stability limits of its explicit scheme, and a hand-written
+//! kernel of the same scheme for tests and benchmarks.
+
+stagger_macros::model!("fracture.pf");
+stagger_macros::model!(
+    "fracture.pf",
+    schedule = "recompute",
+    module = "fracture_recompute"
+);
+
+pub mod handwritten;
+pub mod stability;
+
+use stagger_runtime::cli::ModelEntry;
+
+/// The models the `stagger` binary runs.
+pub fn entries() -> Vec<ModelEntry> {
+    vec![ModelEntry {
+        info: &fracture::INFO,
+        build_f64: fracture::build::<f64>,
+        build_f32: fracture::build::<f32>,
+        ir: fracture::IR,
+        check: Some(stability::check_scene),
+    }]
+}

@@ -1,0 +1,95 @@
+//! Stability limits of the fracture model's explicit scheme, checked before a run.
+//!
+//! - Elastic waves (semi-implicit Euler is leapfrog): the discrete operator of the
+//!   staggered scheme has eigenvalues `(lambda + 2 mu) (a^2 + b^2)` (P) and
+//!   `mu (a^2 + b^2)` (S) with `a^2 + b^2 <= 4 / dx^2` (it is
+//!   `4/dx^2 [sin^2(kx/2) cos^2(ky/2) + cos^2(kx/2) sin^2(ky/2)]` for `dx = dy`), so
+//!   leapfrog is stable for `dt <= dx / c_p`, `c_p = sqrt(lambda + 2 mu)`.
+//! - Phase-field diffusion with the nine-point Laplacian: its most negative
+//!   eigenvalue is `-16 / (3 dx^2)`, so forward Euler needs `dt <= 3 dx^2 / (8 D)`.
+//! - The reaction term `-V'(phi) - mu/2 g'(phi) (E - Ec)` has slope at most
+//!   `1/2 + 6 mu |E - Ec|` in phi (`V'' <= 1/2`, `|g''| <= 12`): forward Euler
+//!   needs `dt <= 2 / slope`; this depends on the energy the run reaches.
+
+use stagger_runtime::scene::Scene;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Limits {
+    pub elastic: f64,
+    pub diffusion: f64,
+    /// For the energy given to [`limits`].
+    pub reaction: f64,
+}
+
+impl Limits {
+    pub fn min(&self) -> f64 {
+        self.elastic.min(self.diffusion).min(self.reaction)
+    }
+}
+
+/// The limits for these parameters and spacing, with `energy` the largest elastic
+/// energy density the run is expected to see.
+pub fn limits(lambda: f64, mu: f64, d: f64, ec: f64, dx: f64, dy: f64, energy: f64) -> Limits {
+    let h = dx.min(dy);
+    let cp = (lambda + 2.0 * mu).sqrt();
+    let slope = 0.5 + 6.0 * mu * (energy - ec).abs().max(ec);
+    Limits {
+        elastic: h / cp,
+        diffusion: if d > 0.0 {
+            3.0 * h * h / (8.0 * d)
+        } else {
+            f64::INFINITY
+        },
+        reaction: 2.0 / slope,
+    }
+}
+
+fn param(scene: &Scene, name: &str) -> f64 {
+    scene
+        .spec
+        .params
+        .iter()
+        .find(|(k, _)| k.get_ref() == name)
+        .map(|(_, v)| *v)
+        .unwrap_or_else(|| {
+            crate::fracture::INFO.params[crate::fracture::INFO
+                .param_index(name)
+                .expect("fracture parameter")]
+            .default
+        })
+}
+
+/// Refuses a time step past the elastic or diffusive limit; notes the margins.
+pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
+    let g = &scene.spec.grid;
+    let dt = *scene.spec.time.dt.get_ref();
+    let (lambda, mu, d, ec) = (
+        param(scene, "lambda"),
+        param(scene, "mu"),
+        param(scene, "D"),
+        param(scene, "Ec"),
+    );
+    // The energy at which the reaction limit binds is quoted, not enforced: a
+    // run that reaches it blows up and is reported.
+    let l = limits(lambda, mu, d, ec, g.dx, g.dy, ec);
+    let (line, col) = scene.file.line_col(scene.spec.time.dt.span().start);
+    let at = format!("{}:{line}:{col}", scene.file.name);
+    if dt > l.elastic {
+        return Err(format!(
+            "{at}: time step {dt} is past the stability limit {:.4} of the elastic waves (dx / c_p, c_p = sqrt(lambda + 2 mu) = {:.4})",
+            l.elastic,
+            (lambda + 2.0 * mu).sqrt()
+        ));
+    }
+    if dt > l.diffusion {
+        return Err(format!(
+            "{at}: time step {dt} is past the stability limit {:.4} of phase-field diffusion (3 dx^2 / (8 D))",
+            l.diffusion
+        ));
+    }
+    let e_max = (2.0 / dt - 0.5) / (6.0 * mu) + ec;
+    Ok(vec![format!(
+        "stability: dt = {dt} against limits {:.4} (elastic), {:.4} (diffusion); the reaction term stays stable while the elastic energy is below {e_max:.1}",
+        l.elastic, l.diffusion
+    )])
+}

@@ -1,0 +1,283 @@
+//! The command line every model binary shares: `run`, `check`, `describe`.
+
+use crate::Grid;
+use crate::model::{Model, ModelInfo};
+use crate::runner::{RunOptions, run};
+use crate::scene::Scene;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// A model the binary can run.
+pub struct ModelEntry {
+    pub info: &'static ModelInfo,
+    pub build_f64: fn(Grid, &[bool]) -> Box<dyn Model<f64>>,
+    pub build_f32: fn(Grid, &[bool]) -> Box<dyn Model<f32>>,
+    /// The generated IR, for `describe`.
+    pub ir: &'static str,
+    /// Model-specific checks of a scene before it runs (a time step past a
+    /// stability limit): `Err` explains what is wrong.
+    pub check: Option<fn(&Scene) -> Result<Vec<String>, String>>,
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "stagger",
+    about = "Phase-field models compiled from model files",
+    version
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Runs a scene file and writes its outputs.
+    Run {
+        scene: PathBuf,
+        /// Output folder (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// End time, overriding the scene's.
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Run even past a stability limit the model reports.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Checks a scene file without running it.
+    Check { scene: PathBuf },
+    /// Prints what a model declares, or its stencil IR.
+    Describe {
+        model: String,
+        #[arg(long)]
+        ir: bool,
+    },
+}
+
+/// Parses the command line and runs it; `default_scene` runs when no command is
+/// given. Returns the process exit code.
+pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
+    let cli = Cli::parse();
+    let command = cli.command.unwrap_or(Command::Run {
+        scene: default_scene.to_path_buf(),
+        out: None,
+        t_end: None,
+        threads: None,
+        quiet: false,
+        force: false,
+    });
+    match command {
+        Command::Run {
+            scene,
+            out,
+            t_end,
+            threads,
+            quiet,
+            force,
+        } => {
+            if let Some(n) = threads
+                && let Err(e) = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()
+            {
+                eprintln!("error: cannot start {n} threads: {e}");
+                return 2;
+            }
+            run_scene(models, &scene, out, t_end, !quiet, force)
+        }
+        Command::Check { scene } => match load(models, &scene) {
+            Ok((s, entry)) => {
+                let notes = match check(entry, &s, false) {
+                    Ok(n) => n,
+                    Err(e) => {
+                        eprintln!("{e}");
+                        return 1;
+                    }
+                };
+                match s.setup::<f64>(entry.info, entry.build_f64) {
+                    Ok(_) => {
+                        for n in notes {
+                            println!("{n}");
+                        }
+                        println!("{}: ok", scene.display());
+                        0
+                    }
+                    Err(e) => {
+                        eprint!("{e}");
+                        1
+                    }
+                }
+            }
+            Err(code) => code,
+        },
+        Command::Describe { model, ir } => {
+            let Some(entry) = models.iter().find(|m| m.info.name == model) else {
+                eprintln!(
+                    "error: no model `{model}`; this binary has: {}",
+                    names(models)
+                );
+                return 2;
+            };
+            if ir {
+                print!("{}", entry.ir);
+            } else {
+                describe(entry.info);
+            }
+            0
+        }
+    }
+}
+
+fn names(models: &[ModelEntry]) -> String {
+    models
+        .iter()
+        .map(|m| m.info.name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn describe(info: &ModelInfo) {
+    println!(
+        "model {} — {}\n  from {}",
+        info.name, info.doc, info.source_path
+    );
+    println!("parameters:");
+    for p in info.params {
+        println!("  {:<12} = {:<8} {}", p.name, p.default, p.doc);
+    }
+    println!("switches:");
+    for s in info.switches {
+        println!("  {:<12} {}", s.name, s.doc);
+    }
+    println!("slots:");
+    for s in info.slots {
+        println!(
+            "  {:<12} @ {:<6} {:?}, halo {}  {}",
+            s.name,
+            s.location.name(),
+            s.kind,
+            s.halo,
+            s.doc
+        );
+    }
+    println!("derived:");
+    for d in info.derived {
+        println!(
+            "  {:<12} @ {}{}",
+            d.name,
+            d.location.name(),
+            if d.is_energy { " (energy)" } else { "" }
+        );
+    }
+}
+
+fn load<'a>(
+    models: &'a [ModelEntry],
+    path: &std::path::Path,
+) -> Result<(Scene, &'a ModelEntry), i32> {
+    let scene = Scene::load(path).map_err(|e| {
+        eprint!("{e}");
+        1
+    })?;
+    let name = scene.spec.model.get_ref().clone();
+    let Some(entry) = models.iter().find(|m| m.info.name == name) else {
+        eprintln!(
+            "error: scene {} is for model `{name}`, which this binary does not have ({})",
+            path.display(),
+            names(models)
+        );
+        return Err(2);
+    };
+    Ok((scene, entry))
+}
+
+fn check(entry: &ModelEntry, scene: &Scene, force: bool) -> Result<Vec<String>, String> {
+    match entry.check {
+        Some(f) => match f(scene) {
+            Ok(notes) => Ok(notes),
+            Err(e) if force => Ok(vec![format!("warning (--force): {e}")]),
+            Err(e) => Err(format!("error: {e}\n(run with --force to try anyway)")),
+        },
+        None => Ok(Vec::new()),
+    }
+}
+
+fn run_scene(
+    models: &[ModelEntry],
+    path: &std::path::Path,
+    out: Option<PathBuf>,
+    t_end: Option<f64>,
+    progress: bool,
+    force: bool,
+) -> i32 {
+    let (scene, entry) = match load(models, path) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    match check(entry, &scene, force) {
+        Ok(notes) => {
+            for n in notes {
+                eprintln!("{n}");
+            }
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            return 1;
+        }
+    }
+    let stem = path
+        .file_stem()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let opts = RunOptions {
+        out: out.clone(),
+        t_end,
+        progress,
+    };
+    eprintln!(
+        "running {} ({}) into {}",
+        path.display(),
+        scene.spec.description,
+        out.display()
+    );
+    let result = if scene.precision_is_f32() {
+        scene
+            .setup::<f32>(entry.info, entry.build_f32)
+            .map(|s| run(&scene, s, &opts))
+    } else {
+        scene
+            .setup::<f64>(entry.info, entry.build_f64)
+            .map(|s| run(&scene, s, &opts))
+    };
+    match result {
+        Err(e) => {
+            eprint!("{e}");
+            1
+        }
+        Ok(Err(f)) => {
+            eprintln!("error: {f}");
+            3
+        }
+        Ok(Ok(s)) => {
+            eprintln!(
+                "{}: {} steps to t = {} in {:.1} s ({:.3e} cell-updates/s on {} threads)",
+                s.status, s.steps, s.t_end, s.wall_seconds, s.cell_updates_per_second, s.threads
+            );
+            if let Some(v) = s.crack_speed {
+                eprintln!(
+                    "crack speed {v:.4} (fit over t = {:.1}..{:.1})",
+                    s.speed_fit.unwrap().t_from,
+                    s.speed_fit.unwrap().t_to
+                );
+            }
+            0
+        }
+    }
+}

@@ -1,0 +1,267 @@
+//! Running a scene: the time loop with outputs, progress and blow-up handling.
+//!
+//! Everything a run computes is written to its output folder as it goes, so a run
+//! that blows up or is stopped still leaves its tip record and snapshots; the
+//! summary says how it ended.
+
+use crate::output::{write_csv, write_npy, write_png};
+use crate::real::Real;
+use crate::scene::{Scene, Setup};
+use crate::time_loop::check_finite;
+use crate::tip::{SpeedFit, Tip, find_tip, fit_speed};
+use ndarray::Array2;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out: PathBuf,
+    /// Overrides the scene's end time.
+    pub t_end: Option<f64>,
+    pub progress: bool,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct Summary {
+    pub scene: String,
+    pub model: String,
+    pub precision: String,
+    pub switches: Vec<(String, bool)>,
+    pub nx: usize,
+    pub ny: usize,
+    pub dt: f64,
+    pub steps: u64,
+    pub t_end: f64,
+    pub status: String,
+    pub message: Option<String>,
+    pub wall_seconds: f64,
+    /// Seconds spent in the step kernels alone.
+    pub step_seconds: f64,
+    pub cell_updates_per_second: f64,
+    pub threads: usize,
+    pub crack_speed: Option<f64>,
+    pub speed_fit: Option<SpeedFit>,
+    pub final_tip: Option<Tip>,
+}
+
+/// A run that did not finish; the outputs written so far stay.
+#[derive(Debug)]
+pub struct RunFailure {
+    pub message: String,
+    pub summary: Option<Summary>,
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for RunFailure {}
+
+struct Recorder {
+    out: PathBuf,
+    track: Vec<(f64, Tip)>,
+}
+
+impl Recorder {
+    fn write_tip(&self) -> std::io::Result<()> {
+        let rows: Vec<Vec<f64>> = self
+            .track
+            .iter()
+            .map(|(t, p)| vec![*t, p.x, p.y, p.branches as f64])
+            .collect();
+        write_csv(
+            &self.out.join("tip.csv"),
+            &["t", "x_tip", "y_tip", "branches"],
+            &rows,
+        )
+    }
+}
+
+fn io_fail(what: &str, path: &Path, e: std::io::Error) -> RunFailure {
+    RunFailure {
+        message: format!("cannot write {what} {}: {e}", path.display()),
+        summary: None,
+    }
+}
+
+/// Values of a slot or derived quantity on the interior, as `f64`, indexed `[j, i]`.
+fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f64>> {
+    let m = &*setup.model;
+    if let Some(f) = m.field(name) {
+        return Some(f.interior().mapv(|v| v.as_f64()));
+    }
+    let k = m.info().derived.iter().position(|d| d.name == name)?;
+    Some(m.derived(k, t).mapv(|v| v.as_f64()))
+}
+
+pub fn run<T: Real>(
+    scene: &Scene,
+    mut setup: Setup<T>,
+    opts: &RunOptions,
+) -> Result<Summary, RunFailure> {
+    let spec = &scene.spec;
+    let dt = *spec.time.dt.get_ref();
+    let t_end = opts.t_end.unwrap_or(spec.time.t_end);
+    let steps = (t_end / dt).round().max(0.0) as u64;
+    let every = ((spec.output.every / dt).round() as u64).max(1);
+    let snap_steps: Vec<(u64, f64)> = spec
+        .output
+        .snapshots
+        .iter()
+        .filter(|&&t| t <= t_end + 0.5 * dt)
+        .map(|&t| ((t / dt).round() as u64, t))
+        .collect();
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
+    let grid = *setup.model.grid();
+    let info = setup.model.info();
+    let mut rec = Recorder {
+        out: opts.out.clone(),
+        track: Vec::new(),
+    };
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} steps  {msg}  [{elapsed_precise} < {eta_precise}]",
+            )
+            .expect("valid template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let started = Instant::now();
+    let mut step_seconds = 0.0;
+    let mut status = "finished".to_string();
+    let mut message = None;
+    let mut done = 0u64;
+    let tip_spec = spec.output.tip.clone();
+    let observe =
+        |setup: &Setup<T>, n: u64, rec: &mut Recorder| -> Result<Option<Tip>, RunFailure> {
+            let t = n as f64 * dt;
+            let mut tip = None;
+            if let Some(ts) = &tip_spec
+                && let Some(f) = values(setup, &ts.field, t)
+            {
+                tip = find_tip(f.view(), ts.level, ts.behind);
+                if let Some(p) = tip {
+                    rec.track.push((t, p));
+                }
+            }
+            for &(s, ts) in &snap_steps {
+                if s == n {
+                    for name in &spec.output.png {
+                        if let Some(a) = values(setup, name, t) {
+                            let (lo, hi) = if name == "phi" {
+                                (0.0, 1.0)
+                            } else {
+                                a.iter()
+                                    .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)))
+                            };
+                            let p = rec
+                                .out
+                                .join(format!("{}_t{}.png", name.replace('.', "_"), ts));
+                            write_png(&p, a.view(), lo, hi, 1)
+                                .map_err(|e| io_fail("a picture", &p, e))?;
+                        }
+                    }
+                    for name in &spec.output.npy {
+                        if let Some(a) = values(setup, name, t) {
+                            let p = rec
+                                .out
+                                .join(format!("{}_t{}.npy", name.replace('.', "_"), ts));
+                            write_npy(&p, a.view()).map_err(|e| io_fail("an array", &p, e))?;
+                        }
+                    }
+                }
+            }
+            Ok(tip)
+        };
+    observe(&setup, 0, &mut rec)?;
+    for n in 0..steps {
+        let t0 = Instant::now();
+        setup.boundaries.apply(&mut *setup.model);
+        setup.model.step(n as f64 * dt, dt);
+        step_seconds += t0.elapsed().as_secs_f64();
+        done = n + 1;
+        let check = done % spec.time.check_every.max(1) == 0 || done == steps;
+        if check || done % every == 0 {
+            // Outputs and checks see filled halos.
+            setup.boundaries.apply(&mut *setup.model);
+        }
+        if check && let Err(b) = check_finite(&*setup.model, done, done as f64 * dt) {
+            status = "blew_up".into();
+            message = Some(format!(
+                "{b}. Outputs up to the last finite check are kept in {}. A smaller time step or a \
+                 gentler load may help.",
+                opts.out.display()
+            ));
+            break;
+        }
+        if done % every == 0 || snap_steps.iter().any(|s| s.0 == done) {
+            let tip = observe(&setup, done, &mut rec)?;
+            if let Some(b) = &bar {
+                b.set_position(done);
+                if let Some(p) = tip {
+                    b.set_message(format!("t = {:.1}  tip x = {:.1}", done as f64 * dt, p.x));
+                }
+            }
+            if let (Some(limit), Some(p)) = (spec.stop.tip_x_beyond, tip)
+                && p.x > limit
+            {
+                status = "stopped: the tip passed stop.tip_x_beyond".into();
+                break;
+            }
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    rec.write_tip()
+        .map_err(|e| io_fail("the tip record", &opts.out.join("tip.csv"), e))?;
+    let wall = started.elapsed().as_secs_f64();
+    let track: Vec<(f64, f64)> = rec.track.iter().map(|(t, p)| (*t, p.x)).collect();
+    let fit = fit_speed(&track, grid.dx, grid.nx as f64, 10.0);
+    let summary = Summary {
+        scene: scene.file.name.clone(),
+        model: info.name.to_string(),
+        precision: T::NAME.to_string(),
+        switches: info
+            .switches
+            .iter()
+            .zip(&setup.switches)
+            .map(|(s, v)| (s.name.to_string(), *v))
+            .collect(),
+        nx: grid.nx,
+        ny: grid.ny,
+        dt,
+        steps: done,
+        t_end: done as f64 * dt,
+        status: status.clone(),
+        message: message.clone(),
+        wall_seconds: wall,
+        step_seconds,
+        cell_updates_per_second: if step_seconds > 0.0 {
+            (grid.cells() as f64 * done as f64) / step_seconds
+        } else {
+            0.0
+        },
+        threads: rayon::current_num_threads(),
+        crack_speed: fit.map(|f| f.speed),
+        speed_fit: fit,
+        final_tip: rec.track.last().map(|p| p.1),
+    };
+    let path = opts.out.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
+    std::fs::write(&path, json + "\n").map_err(|e| io_fail("the summary", &path, e))?;
+    match message {
+        Some(m) if status == "blew_up" => Err(RunFailure {
+            message: m,
+            summary: Some(summary),
+        }),
+        _ => Ok(summary),
+    }
+}

@@ -1,0 +1,574 @@
+//! Scene files: what to simulate with a model (grid, time step, parameters, initial
+//! and boundary conditions, outputs, stop condition), in TOML.
+//!
+//! Unknown keys are rejected, and every problem (a misspelt parameter, a bad
+//! expression, a rule for a field the model does not have) is reported with the
+//! scene file's line, column and a caret.
+
+use crate::boundary::{Boundaries, Rule, Side};
+use crate::expression::PointExpr;
+use crate::grid::Grid;
+use crate::model::{Model, ModelInfo, SlotKind};
+use crate::real::Real;
+use serde::Deserialize;
+use stagger_dsl::diagnostic::{Diagnostic, Diagnostics, ErrorKind};
+use stagger_dsl::span::{SourceFile, Span};
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// Name of the model (as in its `model` statement).
+    pub model: Spanned<String>,
+    #[serde(default)]
+    pub description: String,
+    /// `f64` (default) or `f32`.
+    #[serde(default)]
+    pub precision: Option<Spanned<String>>,
+    pub grid: GridSpec,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub switches: BTreeMap<Spanned<String>, bool>,
+    #[serde(default)]
+    pub params: BTreeMap<Spanned<String>, f64>,
+    /// Numbers the expressions of this file may use by name.
+    #[serde(default)]
+    pub constants: BTreeMap<Spanned<String>, f64>,
+    /// Initial value of each slot (unlisted slots start at zero), as an expression
+    /// of `i, j` (point index), `x, y` (position in grid units: cells at `i + 1/2`),
+    /// `X, Y` (physical position), `nx, ny, dx, dy` and the constants.
+    #[serde(default)]
+    pub initial: BTreeMap<Spanned<String>, Spanned<String>>,
+    /// Boundary rules by slot (`u.x`), field (`u`, also its velocity) or `default`.
+    #[serde(default)]
+    pub boundary: BTreeMap<Spanned<String>, Spanned<Sides>>,
+    #[serde(default)]
+    pub output: OutputSpec,
+    #[serde(default)]
+    pub stop: StopSpec,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub dt: Spanned<f64>,
+    pub t_end: f64,
+    /// Steps between checks that every field is finite.
+    #[serde(default = "default_check_every")]
+    pub check_every: u64,
+}
+
+fn default_check_every() -> u64 {
+    200
+}
+
+/// One rule for all four sides, or one per side.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+pub enum Sides {
+    All(String),
+    Each(EachSide),
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct EachSide {
+    pub left: Option<String>,
+    pub right: Option<String>,
+    pub bottom: Option<String>,
+    pub top: Option<String>,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Interval (model time) of the tip record and the progress report.
+    #[serde(default = "default_every")]
+    pub every: f64,
+    /// Times at which pictures and arrays are written.
+    #[serde(default)]
+    pub snapshots: Vec<f64>,
+    /// Slots written as `.npy` at the snapshot times.
+    #[serde(default)]
+    pub npy: Vec<String>,
+    /// Slots drawn as PNG at the snapshot times.
+    #[serde(default)]
+    pub png: Vec<String>,
+    /// Crack-tip tracking on a field crossing a level.
+    #[serde(default)]
+    pub tip: Option<TipSpec>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            every: default_every(),
+            snapshots: Vec::new(),
+            npy: Vec::new(),
+            png: Vec::new(),
+            tip: None,
+        }
+    }
+}
+
+fn default_every() -> f64 {
+    1.0
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct TipSpec {
+    /// The slot whose level crossing is the crack (`phi`).
+    pub field: String,
+    /// Broken below this value.
+    #[serde(default = "default_level")]
+    pub level: f64,
+    /// How far behind the tip (cells) branches are counted.
+    #[serde(default = "default_behind")]
+    pub behind: f64,
+}
+
+fn default_level() -> f64 {
+    0.5
+}
+
+fn default_behind() -> f64 {
+    20.0
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StopSpec {
+    /// Stop once the tip's x (grid units) passes this.
+    pub tip_x_beyond: Option<f64>,
+}
+
+/// A parsed scene and its text, for messages.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub file: SourceFile,
+    pub spec: SceneSpec,
+}
+
+/// A problem with a scene, rendered against the scene file.
+#[derive(Debug)]
+pub struct SceneError(pub Diagnostics);
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0.render())
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn span_of<T>(s: &Spanned<T>) -> Span {
+    let r = s.span();
+    Span::new(r.start, r.end)
+}
+
+/// A model built from a scene: state initialised, boundaries captured.
+pub struct Setup<T: Real> {
+    pub model: Box<dyn Model<T>>,
+    pub boundaries: Boundaries,
+    pub switches: Vec<bool>,
+}
+
+impl Scene {
+    pub fn load(path: &std::path::Path) -> Result<Scene, SceneError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SceneError(Diagnostics {
+                file: SourceFile::new(name.clone(), ""),
+                errors: vec![Diagnostic::new(
+                    ErrorKind::Invalid,
+                    Span::default(),
+                    format!("cannot read scene: {e}"),
+                )],
+            })
+        })?;
+        Scene::parse(&name, &text)
+    }
+
+    pub fn parse(name: &str, text: &str) -> Result<Scene, SceneError> {
+        let file = SourceFile::new(name, text);
+        let spec: SceneSpec = toml::from_str(text).map_err(|e| {
+            let span = e.span().map_or(Span::default(), |r| {
+                Span::new(r.start, r.end.max(r.start + 1))
+            });
+            SceneError(Diagnostics {
+                file: file.clone(),
+                errors: vec![
+                    Diagnostic::new(ErrorKind::Syntax, span, "invalid scene")
+                        .label(e.message().to_string()),
+                ],
+            })
+        })?;
+        Ok(Scene { file, spec })
+    }
+
+    fn error(&self, errors: Vec<Diagnostic>) -> SceneError {
+        SceneError(Diagnostics {
+            file: self.file.clone(),
+            errors,
+        })
+    }
+
+    pub fn grid(&self) -> Grid {
+        let g = &self.spec.grid;
+        Grid::new(g.nx, g.ny, g.dx, g.dy)
+    }
+
+    pub fn precision_is_f32(&self) -> bool {
+        self.spec
+            .precision
+            .as_ref()
+            .is_some_and(|p| p.get_ref() == "f32")
+    }
+
+    /// Constants the expressions of this scene may use.
+    pub fn constants(&self) -> BTreeMap<String, f64> {
+        let g = &self.spec.grid;
+        let mut c: BTreeMap<String, f64> = self
+            .spec
+            .constants
+            .iter()
+            .map(|(k, v)| (k.get_ref().clone(), *v))
+            .collect();
+        c.insert("nx".into(), g.nx as f64);
+        c.insert("ny".into(), g.ny as f64);
+        c.insert("dx".into(), g.dx);
+        c.insert("dy".into(), g.dy);
+        c
+    }
+
+    /// Checks the scene against a model's description; returns the switch values.
+    pub fn check(&self, info: &ModelInfo) -> Result<Vec<bool>, SceneError> {
+        let s = &self.spec;
+        let mut errors = Vec::new();
+        if s.model.get_ref() != info.name {
+            errors.push(
+                Diagnostic::new(
+                    ErrorKind::Invalid,
+                    span_of(&s.model),
+                    format!("this scene is for model `{}`", s.model.get_ref()),
+                )
+                .label(format!("the model run is `{}`", info.name)),
+            );
+        }
+        if let Some(p) = &s.precision
+            && p.get_ref() != "f64"
+            && p.get_ref() != "f32"
+        {
+            errors.push(
+                Diagnostic::new(
+                    ErrorKind::Invalid,
+                    span_of(p),
+                    "precision is `f64` or `f32`",
+                )
+                .label("unknown precision"),
+            );
+        }
+        let g = &s.grid;
+        if g.nx < 4 || g.ny < 4 || !(g.dx > 0.0) || !(g.dy > 0.0) {
+            errors.push(self.whole("the grid needs nx, ny >= 4 and dx, dy > 0", "[grid]"));
+        }
+        if info.needs_square_cells && g.dx != g.dy {
+            errors.push(self.whole(
+                &format!("model `{}` uses the nine-point Laplacian, which needs dx == dy (here {} and {})", info.name, g.dx, g.dy),
+                "[grid]",
+            ));
+        }
+        let dt = *s.time.dt.get_ref();
+        if !(dt > 0.0) || !dt.is_finite() {
+            errors.push(
+                Diagnostic::new(
+                    ErrorKind::Invalid,
+                    span_of(&s.time.dt),
+                    "the time step must be positive",
+                )
+                .label("here"),
+            );
+        }
+        let mut switches = vec![false; info.switches.len()];
+        for (name, on) in &s.switches {
+            match info.switch_index(name.get_ref()) {
+                Some(k) => switches[k] = *on,
+                None => errors.push(unknown(
+                    name,
+                    "switch",
+                    info.switches.iter().map(|s| s.name),
+                )),
+            }
+        }
+        for name in s.params.keys() {
+            if info.param_index(name.get_ref()).is_none() {
+                errors.push(unknown(
+                    name,
+                    "parameter",
+                    info.params.iter().map(|p| p.name),
+                ));
+            }
+        }
+        for name in s.initial.keys() {
+            if info.slot_index(name.get_ref()).is_none() {
+                errors.push(unknown(name, "slot", info.slots.iter().map(|p| p.name)));
+            }
+        }
+        for (name, sides) in &s.boundary {
+            let n = name.get_ref();
+            let known = n == "default"
+                || info.slot_index(n).is_some()
+                || info.slots.iter().any(|sl| sl.field == n);
+            if !known {
+                errors.push(unknown(
+                    name,
+                    "field or slot",
+                    info.slots.iter().map(|p| p.name),
+                ));
+            }
+            for (_, text) in side_texts(sides.get_ref()) {
+                if let Err(e) = Rule::parse(&text) {
+                    errors.push(
+                        Diagnostic::new(ErrorKind::Invalid, span_of(sides), e)
+                            .label("in this rule"),
+                    );
+                }
+            }
+        }
+        for name in s.output.npy.iter().chain(&s.output.png) {
+            if info.slot_index(name).is_none() && !info.derived.iter().any(|d| d.name == name) {
+                errors.push(self.whole(
+                    &format!(
+                        "output `{name}` is neither a slot nor a derived quantity of `{}`",
+                        info.name
+                    ),
+                    "[output]",
+                ));
+            }
+        }
+        if let Some(tip) = &s.output.tip
+            && info.slot_index(&tip.field).is_none()
+        {
+            errors.push(self.whole(
+                &format!("tip field `{}` is not a slot of `{}`", tip.field, info.name),
+                "[output",
+            ));
+        }
+        if !(s.output.every > 0.0) {
+            errors.push(self.whole("output.every must be positive", "[output]"));
+        }
+        if errors.is_empty() {
+            Ok(switches)
+        } else {
+            Err(self.error(errors))
+        }
+    }
+
+    /// A diagnostic pointing at the first occurrence of `anchor` in the file.
+    fn whole(&self, message: &str, anchor: &str) -> Diagnostic {
+        let start = self.file.text.find(anchor).unwrap_or(0);
+        Diagnostic::new(
+            ErrorKind::Invalid,
+            Span::new(start, start + anchor.len().max(1)),
+            message,
+        )
+        .label("in this section")
+    }
+
+    /// The rule of every side of every slot, resolved from slot, field and default
+    /// entries; velocities follow their field, inputs default to `hold`.
+    pub fn boundaries(&self, info: &ModelInfo) -> Result<Vec<[Rule; 4]>, SceneError> {
+        let mut table: BTreeMap<String, [Option<Rule>; 4]> = BTreeMap::new();
+        for (name, sides) in &self.spec.boundary {
+            let mut rules = [None; 4];
+            for (k, text) in side_texts(sides.get_ref()) {
+                rules[k] = Some(Rule::parse(&text).map_err(|e| {
+                    self.error(vec![
+                        Diagnostic::new(ErrorKind::Invalid, span_of(sides), e)
+                            .label("in this rule"),
+                    ])
+                })?);
+            }
+            table.insert(name.get_ref().clone(), rules);
+        }
+        let default = table.get("default").copied().unwrap_or([None; 4]);
+        let mut out = Vec::new();
+        let mut errors = Vec::new();
+        for slot in info.slots {
+            // The state slot a velocity belongs with: same field, same component.
+            let partner = if slot.kind == SlotKind::Velocity {
+                let comp = slot.name.rsplit_once('.').map(|(_, c)| c);
+                info.slots
+                    .iter()
+                    .find(|s| {
+                        s.field == slot.field
+                            && s.kind == SlotKind::State
+                            && s.name.rsplit_once('.').map(|(_, c)| c) == comp
+                    })
+                    .map(|s| s.name)
+            } else {
+                None
+            };
+            let mut rules = [Rule::Hold; 4];
+            for (k, side) in Side::ALL.iter().enumerate() {
+                let found = [Some(slot.name), partner, Some(slot.field)]
+                    .into_iter()
+                    .flatten()
+                    .find_map(|n| table.get(n).and_then(|r| r[k]))
+                    .or(default[k])
+                    .or((slot.kind == SlotKind::Input).then_some(Rule::Hold));
+                match found {
+                    Some(r) => rules[k] = r,
+                    None => errors.push(self.whole(
+                        &format!("no boundary rule for `{}` on the {} side: add one under [boundary] (or a `default`)", slot.name, side.name()),
+                        "[boundary]",
+                    )),
+                }
+            }
+            // Periodic on one side only has no meaning.
+            for (a, b) in [(0, 1), (2, 3)] {
+                if (rules[a] == Rule::Periodic) != (rules[b] == Rule::Periodic) {
+                    errors.push(self.whole(
+                        &format!("`{}` is periodic on one side only: give `periodic` on both opposite sides", slot.name),
+                        "[boundary]",
+                    ));
+                }
+            }
+            out.push(rules);
+        }
+        if errors.is_empty() {
+            Ok(out)
+        } else {
+            Err(self.error(errors))
+        }
+    }
+
+    /// Builds the model the scene describes: switches, parameters, initial state
+    /// (halo included), boundaries captured.
+    pub fn setup<T: Real>(
+        &self,
+        info: &'static ModelInfo,
+        build: fn(Grid, &[bool]) -> Box<dyn Model<T>>,
+    ) -> Result<Setup<T>, SceneError> {
+        let switches = self.check(info)?;
+        let rules = self.boundaries(info)?;
+        let grid = self.grid();
+        let mut model = build(grid, &switches);
+        for (name, v) in &self.spec.params {
+            let k = info.param_index(name.get_ref()).expect("checked");
+            model.set_param(k, *v);
+        }
+        let constants = self.constants();
+        let vars = ["i", "j", "x", "y", "X", "Y"];
+        let mut errors = Vec::new();
+        for (name, text) in &self.spec.initial {
+            let k = info.slot_index(name.get_ref()).expect("checked");
+            let at = string_start(&self.file.text, span_of(text));
+            let expr = match PointExpr::parse(text.get_ref(), &vars, &constants) {
+                Ok(e) => e,
+                Err(mut d) => {
+                    d.span = Span::new(d.span.start + at, d.span.end + at);
+                    errors.push(d);
+                    continue;
+                }
+            };
+            let Some(field) = model.slot_mut(k) else {
+                let d = Diagnostic::new(
+                    ErrorKind::Invalid,
+                    span_of(name),
+                    format!("`{}` is not used by this model with these switches, so it has no initial value", name.get_ref()),
+                )
+                .label("remove it, or turn on the switch that uses it");
+                errors.push(d);
+                continue;
+            };
+            let loc = field.location();
+            let (ox, oy) = loc.offset();
+            let h = field.halo() as isize;
+            let mut bad = None;
+            for j in -h..grid.ny as isize + h {
+                for i in -h..grid.nx as isize + h {
+                    let (x, y) = (i as f64 + ox, j as f64 + oy);
+                    let v = expr.eval(&[i as f64, j as f64, x, y, x * grid.dx, y * grid.dy]);
+                    if !v.is_finite() && bad.is_none() {
+                        bad = Some((i, j, v));
+                    }
+                    field.set(i, j, T::lit(v));
+                }
+            }
+            if let Some((i, j, v)) = bad {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(text),
+                        format!(
+                            "the initial value of `{}` is {v} at point ({i}, {j})",
+                            name.get_ref()
+                        ),
+                    )
+                    .label("this expression is not finite everywhere"),
+                );
+            }
+        }
+        if !errors.is_empty() {
+            return Err(self.error(errors));
+        }
+        let mut boundaries = Boundaries::new(rules);
+        boundaries.capture(&*model);
+        boundaries.apply(&mut *model);
+        Ok(Setup {
+            model,
+            boundaries,
+            switches,
+        })
+    }
+}
+
+/// Byte offset of a string value's first character (after its opening quotes).
+fn string_start(text: &str, span: Span) -> usize {
+    let rest = &text[span.start..];
+    if rest.starts_with("\"\"\"") || rest.starts_with("'''") {
+        span.start + 3
+    } else if rest.starts_with('"') || rest.starts_with('\'') {
+        span.start + 1
+    } else {
+        span.start
+    }
+}
+
+fn side_texts(s: &Sides) -> Vec<(usize, String)> {
+    match s {
+        Sides::All(r) => (0..4).map(|k| (k, r.clone())).collect(),
+        Sides::Each(e) => [&e.left, &e.right, &e.bottom, &e.top]
+            .iter()
+            .enumerate()
+            .filter_map(|(k, r)| r.as_ref().map(|r| (k, r.clone())))
+            .collect(),
+    }
+}
+
+fn unknown<'a>(
+    name: &Spanned<String>,
+    what: &str,
+    known: impl Iterator<Item = &'a str>,
+) -> Diagnostic {
+    let known: Vec<&str> = known.collect();
+    Diagnostic::new(
+        ErrorKind::UnknownName,
+        span_of(name),
+        format!("unknown {what} `{}`", name.get_ref()),
+    )
+    .label(format!("not a {what} of this model"))
+    .help(format!("the model has: {}", known.join(", ")))
+}

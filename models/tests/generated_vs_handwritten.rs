@@ -1,0 +1,68 @@
+//! The generated fracture kernel against the hand-written one, from the chapter-3
+//! initial state on a reduced grid, while the crack opens and runs.
+//!
+//! The two compute the same formulas in different orders (the hand-written kernel
+//! divides by dx where the generated one multiplies by 1/dx, sums in the document's
+//! order, and so on), so they differ by round-off: about 1e-16 relative per
+//! operation. The differences then grow with the dynamics: measured over this run,
+//! below 3e-13 relative in every field (the printed table). The tolerance 1e-10
+//! leaves a factor of 300 for other machines and compilers, and is far below what a
+//! change in the scheme does (halving one weight of one edge average changes the
+//! displacements by order one within 1000 steps).
+
+use stagger_models::{fracture, handwritten};
+use stagger_runtime::scene::Scene;
+
+const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
+
+/// The chapter-3 scene on a 200 x 100 grid, with the load raised so that the short
+/// initial crack runs within the test.
+fn reduced() -> Scene {
+    let text = SCENE
+        .replace("nx = 800", "nx = 200")
+        .replace("ny = 400", "ny = 100")
+        .replace("eta = 20", "eta = 9")
+        .replace("t_hold = 5.0", "t_hold = 1.0");
+    Scene::parse("reduced.toml", &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn generated_kernel_matches_the_hand_written_one() {
+    let scene = reduced();
+    let mut generated = scene.setup::<f64>(&fracture::INFO, fracture::build::<f64>).unwrap();
+    let mut hand = scene.setup::<f64>(&fracture::INFO, handwritten::build).unwrap();
+    let dt = *scene.spec.time.dt.get_ref();
+    let steps = 4000;
+    let slots = ["u.x", "u.y", "v.x", "v.y", "phi"];
+    let phi0: f64 = generated.model.field("phi").unwrap().interior().iter().filter(|v| **v < 0.5).count() as f64;
+    let mut worst = vec![0.0f64; slots.len()];
+    for n in 0..steps {
+        for s in [&mut generated, &mut hand] {
+            s.boundaries.apply(&mut *s.model);
+            s.model.step(n as f64 * dt, dt);
+        }
+        if (n + 1) % 1000 == 0 {
+            for (k, name) in slots.iter().enumerate() {
+                let a = generated.model.field(name).unwrap().interior();
+                let b = hand.model.field(name).unwrap().interior();
+                let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+                let d = a.iter().zip(b.iter()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale;
+                assert!(d.is_finite() && d < 1e-10, "{name} differs by {d:e} (relative) after {} steps", n + 1);
+                worst[k] = worst[k].max(d);
+            }
+            eprintln!("after {:>5} steps: {}", n + 1, slots.iter().zip(&worst).map(|(s, w)| format!("{s} {w:.1e}")).collect::<Vec<_>>().join("  "));
+        }
+    }
+    // The comparison means something only if the crack moved.
+    let broken = generated.model.field("phi").unwrap().interior().iter().filter(|v| **v < 0.5).count() as f64;
+    eprintln!("broken cells: {phi0} -> {broken}");
+    assert!(broken > phi0 * 1.3, "the crack did not grow ({phi0} -> {broken} broken cells)");
+    // Derived quantities agree as well.
+    for (k, d) in fracture::INFO.derived.iter().enumerate() {
+        let a = generated.model.derived(k, 0.0);
+        let b = hand.model.derived(k, 0.0);
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let diff = a.iter().zip(b.iter()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale;
+        assert!(diff < 1e-10, "derived {} differs by {diff:e}", d.name);
+    }
+}

@@ -11,7 +11,10 @@ fn short_scene(dir: &std::path::Path) -> PathBuf {
         .replace("eta = 20", "eta = 8")
         .replace("t_hold = 5.0", "t_hold = 1.0")
         .replace("t_end = 320", "t_end = 14")
-        .replace("snapshots = [1, 50, 100, 150, 200, 250, 300]", "snapshots = [1, 14]")
+        .replace(
+            "snapshots = [1, 50, 100, 150, 200, 250, 300]",
+            "snapshots = [1, 14]",
+        )
         .replace("tip_x_beyond = 790", "tip_x_beyond = 150");
     let path = dir.join("short.toml");
     std::fs::write(&path, text).unwrap();
@@ -25,7 +28,15 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     let scene = short_scene(&dir);
     let out = dir.join("out");
     let status = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--threads", "2"])
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "2",
+        ])
         .status()
         .expect("the binary runs");
     assert!(status.success(), "stagger run failed: {status}");
@@ -34,17 +45,35 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
     let mut lines = tip.lines();
     assert_eq!(lines.next(), Some("t,x_tip,y_tip,branches"));
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
     assert!(rows.len() >= 10, "only {} tip samples", rows.len());
-    assert!(rows.iter().all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite())));
+    assert!(
+        rows.iter()
+            .all(|r| r.len() == 4 && r.iter().all(|v| v.is_finite()))
+    );
     let (x0, x1) = (rows[0][1], rows[rows.len() - 1][1]);
-    assert!(x1 > x0 + 10.0, "the crack did not advance: x_tip {x0} -> {x1}");
+    assert!(
+        x1 > x0 + 10.0,
+        "the crack did not advance: x_tip {x0} -> {x1}"
+    );
     // straight at this load: the tip stays near its starting row
-    assert!(rows.iter().all(|r| (r[2] - rows[0][2]).abs() < 3.0), "the crack left its row");
+    assert!(
+        rows.iter().all(|r| (r[2] - rows[0][2]).abs() < 3.0),
+        "the crack left its row"
+    );
 
     // summary.json has the promised keys, consistent with the run
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    for key in ["steps", "t_end", "wall_seconds", "cell_updates_per_second", "crack_speed"] {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "steps",
+        "t_end",
+        "wall_seconds",
+        "cell_updates_per_second",
+        "crack_speed",
+    ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
     assert!(summary["steps"].as_u64().unwrap() > 0);
@@ -57,7 +86,11 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
         let npy = std::fs::read(out.join(format!("phi_t{t}.npy"))).unwrap();
         let hlen = u16::from_le_bytes([npy[8], npy[9]]) as usize;
-        assert!(std::str::from_utf8(&npy[10..10 + hlen]).unwrap().contains("(80, 160)"));
+        assert!(
+            std::str::from_utf8(&npy[10..10 + hlen])
+                .unwrap()
+                .contains("(80, 160)")
+        );
         assert_eq!(npy.len() - 10 - hlen, 80 * 160 * 8);
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -70,10 +103,16 @@ fn a_time_step_past_the_stability_limit_is_refused_with_a_location() {
     let text = include_str!("../scenes/ch3_eta20.toml").replace("dt = 0.002", "dt = 0.05");
     let path = dir.join("too_big.toml");
     std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_stagger")).args(["check", path.to_str().unwrap()]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_stagger"))
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("too_big.toml:") && err.contains("past the stability limit"), "{err}");
+    assert!(
+        err.contains("too_big.toml:") && err.contains("past the stability limit"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -84,9 +123,15 @@ fn a_misspelt_parameter_is_reported_at_its_line_with_a_caret() {
     let text = include_str!("../scenes/ch3_eta20.toml").replace("Ec = 1.0", "Ecc = 1.0");
     let path = dir.join("typo.toml");
     std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_stagger")).args(["check", path.to_str().unwrap()]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_stagger"))
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unknown parameter `Ecc`") && err.contains('^') && err.contains("typo.toml:"), "{err}");
+    assert!(
+        err.contains("unknown parameter `Ecc`") && err.contains('^') && err.contains("typo.toml:"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

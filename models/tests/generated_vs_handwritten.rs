@@ -29,12 +29,23 @@ fn reduced() -> Scene {
 #[test]
 fn generated_kernel_matches_the_hand_written_one() {
     let scene = reduced();
-    let mut generated = scene.setup::<f64>(&fracture::INFO, fracture::build::<f64>).unwrap();
-    let mut hand = scene.setup::<f64>(&fracture::INFO, handwritten::build).unwrap();
+    let mut generated = scene
+        .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
+        .unwrap();
+    let mut hand = scene
+        .setup::<f64>(&fracture::INFO, handwritten::build)
+        .unwrap();
     let dt = *scene.spec.time.dt.get_ref();
     let steps = 4000;
     let slots = ["u.x", "u.y", "v.x", "v.y", "phi"];
-    let phi0: f64 = generated.model.field("phi").unwrap().interior().iter().filter(|v| **v < 0.5).count() as f64;
+    let phi0: f64 = generated
+        .model
+        .field("phi")
+        .unwrap()
+        .interior()
+        .iter()
+        .filter(|v| **v < 0.5)
+        .count() as f64;
     let mut worst = vec![0.0f64; slots.len()];
     for n in 0..steps {
         for s in [&mut generated, &mut hand] {
@@ -46,23 +57,54 @@ fn generated_kernel_matches_the_hand_written_one() {
                 let a = generated.model.field(name).unwrap().interior();
                 let b = hand.model.field(name).unwrap().interior();
                 let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-                let d = a.iter().zip(b.iter()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale;
-                assert!(d.is_finite() && d < 1e-10, "{name} differs by {d:e} (relative) after {} steps", n + 1);
+                let d = a
+                    .iter()
+                    .zip(b.iter())
+                    .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+                    / scale;
+                assert!(
+                    d.is_finite() && d < 1e-10,
+                    "{name} differs by {d:e} (relative) after {} steps",
+                    n + 1
+                );
                 worst[k] = worst[k].max(d);
             }
-            eprintln!("after {:>5} steps: {}", n + 1, slots.iter().zip(&worst).map(|(s, w)| format!("{s} {w:.1e}")).collect::<Vec<_>>().join("  "));
+            eprintln!(
+                "after {:>5} steps: {}",
+                n + 1,
+                slots
+                    .iter()
+                    .zip(&worst)
+                    .map(|(s, w)| format!("{s} {w:.1e}"))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            );
         }
     }
     // The comparison means something only if the crack moved.
-    let broken = generated.model.field("phi").unwrap().interior().iter().filter(|v| **v < 0.5).count() as f64;
+    let broken = generated
+        .model
+        .field("phi")
+        .unwrap()
+        .interior()
+        .iter()
+        .filter(|v| **v < 0.5)
+        .count() as f64;
     eprintln!("broken cells: {phi0} -> {broken}");
-    assert!(broken > phi0 * 1.3, "the crack did not grow ({phi0} -> {broken} broken cells)");
+    assert!(
+        broken > phi0 * 1.3,
+        "the crack did not grow ({phi0} -> {broken} broken cells)"
+    );
     // Derived quantities agree as well.
     for (k, d) in fracture::INFO.derived.iter().enumerate() {
         let a = generated.model.derived(k, 0.0);
         let b = hand.model.derived(k, 0.0);
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-        let diff = a.iter().zip(b.iter()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale;
+        let diff = a
+            .iter()
+            .zip(b.iter())
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale;
         assert!(diff < 1e-10, "derived {} differs by {diff:e}", d.name);
     }
 }

@@ -50,6 +50,36 @@ enum Command {
         /// Run even past a stability limit the model reports.
         #[arg(long)]
         force: bool,
+        /// Sets a parameter, overriding the scene: `--set D=0.04` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
+    /// Runs every case of a suite (one after the other) and writes its report.
+    Reproduce {
+        suite: PathBuf,
+        /// Where the runs go (default: out/<suite name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Where the report goes (default: the output folder).
+        #[arg(long)]
+        results: Option<PathBuf>,
+        /// Sets a parameter in every case: `--set t_hold=0` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Keeps cases that already finished in the output folder.
+        #[arg(long)]
+        reuse: bool,
+        /// End time, overriding the scenes'.
+        #[arg(long)]
+        t_end: Option<f64>,
+    },
+    /// Writes the report of a suite from runs already made.
+    Report {
+        suite: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        results: Option<PathBuf>,
     },
     /// Checks a scene file without running it.
     Check { scene: PathBuf },
@@ -72,6 +102,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
         threads: None,
         quiet: false,
         force: false,
+        set: Vec::new(),
     });
     match command {
         Command::Run {
@@ -81,6 +112,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             threads,
             quiet,
             force,
+            set,
         } => {
             if let Some(n) = threads
                 && let Err(e) = rayon::ThreadPoolBuilder::new()
@@ -90,7 +122,83 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: cannot start {n} threads: {e}");
                 return 2;
             }
-            run_scene(models, &scene, out, t_end, !quiet, force)
+            let Ok(set) = parse_sets(&set) else { return 2 };
+            run_scene(models, &scene, out, t_end, !quiet, force, &set)
+        }
+        Command::Reproduce {
+            suite,
+            out,
+            results,
+            set,
+            reuse,
+            t_end,
+        } => {
+            let Ok(sets) = parse_sets(&set) else { return 2 };
+            let s = match crate::suite::Suite::load(&suite) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return 1;
+                }
+            };
+            let out = out.unwrap_or_else(|| default_out(&suite));
+            let base = suite.parent().unwrap_or(std::path::Path::new("."));
+            let mut failed = 0;
+            for case in &s.cases {
+                let dir = out.join(crate::suite::case_dir(case));
+                if reuse && crate::suite::read_case(&dir).is_ok_and(|m| m.status != "blew_up") {
+                    eprintln!("{}: reusing {}", case.label, dir.display());
+                    continue;
+                }
+                let code = run_scene(
+                    models,
+                    &base.join(&case.scene),
+                    Some(dir),
+                    t_end,
+                    false,
+                    false,
+                    &sets,
+                );
+                if code != 0 {
+                    failed += 1;
+                }
+            }
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            match crate::suite::report(&s, &out, &results.unwrap_or_else(|| out.clone()), &command)
+            {
+                Ok(md) => print!("{md}"),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return 1;
+                }
+            }
+            if failed > 0 { 3 } else { 0 }
+        }
+        Command::Report {
+            suite,
+            out,
+            results,
+        } => {
+            let s = match crate::suite::Suite::load(&suite) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return 1;
+                }
+            };
+            let out = out.unwrap_or_else(|| default_out(&suite));
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            match crate::suite::report(&s, &out, &results.unwrap_or_else(|| out.clone()), &command)
+            {
+                Ok(md) => {
+                    print!("{md}");
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    1
+                }
+            }
         }
         Command::Check { scene } => match load(models, &scene) {
             Ok((s, entry)) => {
@@ -133,6 +241,29 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             0
         }
     }
+}
+
+fn default_out(path: &std::path::Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    PathBuf::from("out").join(stem.trim_end_matches(".suite"))
+}
+
+/// `NAME=VALUE` pairs from the command line.
+fn parse_sets(sets: &[String]) -> Result<Vec<(String, f64)>, ()> {
+    sets.iter()
+        .map(|s| {
+            let parsed = s.split_once('=').and_then(|(k, v)| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .map(|v| (k.trim().to_string(), v))
+            });
+            parsed
+                .ok_or_else(|| eprintln!("error: --set takes NAME=VALUE with a number, not `{s}`"))
+        })
+        .collect()
 }
 
 fn names(models: &[ModelEntry]) -> String {
@@ -216,11 +347,22 @@ fn run_scene(
     t_end: Option<f64>,
     progress: bool,
     force: bool,
+    set: &[(String, f64)],
 ) -> i32 {
-    let (scene, entry) = match load(models, path) {
+    let (mut scene, entry) = match load(models, path) {
         Ok(x) => x,
         Err(code) => return code,
     };
+    for (name, value) in set {
+        if entry.info.param_index(name).is_none() {
+            eprintln!(
+                "error: --set {name}: `{}` has no parameter `{name}`",
+                entry.info.name
+            );
+            return 2;
+        }
+        scene.set_param(name, *value);
+    }
     match check(entry, &scene, force) {
         Ok(notes) => {
             for n in notes {

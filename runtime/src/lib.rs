@@ -29,4 +29,6 @@ pub mod expression;
 pub mod output;
 pub mod runner;
 pub mod scene;
+pub mod suite;
+pub mod svg;
 pub mod tip;

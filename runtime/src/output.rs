@@ -62,6 +62,47 @@ pub fn write_png(
     Ok(())
 }
 
+/// Reads a 2-D little-endian `f64` array written by [`write_npy`].
+pub fn read_npy(path: &Path) -> io::Result<ndarray::Array2<f64>> {
+    let bytes = std::fs::read(path)?;
+    let bad = |m: &str| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{}: {m}", path.display()),
+        )
+    };
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(bad("not a .npy file"));
+    }
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header =
+        std::str::from_utf8(&bytes[10..10 + hlen]).map_err(|_| bad("header is not text"))?;
+    if !header.contains("'<f8'") || header.contains("'fortran_order': True") {
+        return Err(bad("expected little-endian f64 in C order"));
+    }
+    let shape = header
+        .split("'shape': (")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .ok_or_else(|| bad("no shape"))?;
+    let dims: Vec<usize> = shape
+        .split(',')
+        .filter_map(|d| d.trim().parse().ok())
+        .collect();
+    let [rows, cols] = dims[..] else {
+        return Err(bad("expected two dimensions"));
+    };
+    let data = &bytes[10 + hlen..];
+    if data.len() != rows * cols * 8 {
+        return Err(bad("data length does not match the shape"));
+    }
+    let values: Vec<f64> = data
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    ndarray::Array2::from_shape_vec((rows, cols), values).map_err(|_| bad("bad shape"))
+}
+
 /// Writes rows of numbers under a header line.
 pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> io::Result<()> {
     let mut out = io::BufWriter::new(std::fs::File::create(path)?);
@@ -96,6 +137,7 @@ mod tests {
             f64::from_le_bytes(data[8 * 4..8 * 5].try_into().unwrap()),
             11.0
         );
+        assert_eq!(read_npy(&p).unwrap(), a);
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -4,13 +4,14 @@
 //! that blows up or is stopped still leaves its tip record and snapshots; the
 //! summary says how it ended.
 
-use crate::output::{write_csv, write_npy, write_png};
+use crate::output::{write_npy, write_png};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::check_finite;
 use crate::tip::{SpeedFit, Tip, find_tip, fit_speed};
 use ndarray::Array2;
 use serde::Serialize;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,6 +29,8 @@ pub struct Summary {
     pub model: String,
     pub precision: String,
     pub switches: Vec<(String, bool)>,
+    /// Every parameter as the run used it.
+    pub params: Vec<(String, f64)>,
     pub nx: usize,
     pub ny: usize,
     pub dt: f64,
@@ -60,23 +63,38 @@ impl std::fmt::Display for RunFailure {
 
 impl std::error::Error for RunFailure {}
 
+/// The tip record, appended to `tip.csv` as it is measured, so that a run stopped
+/// or failed part way keeps everything it saw.
 struct Recorder {
     out: PathBuf,
     track: Vec<(f64, Tip)>,
+    file: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 impl Recorder {
-    fn write_tip(&self) -> std::io::Result<()> {
-        let rows: Vec<Vec<f64>> = self
-            .track
-            .iter()
-            .map(|(t, p)| vec![*t, p.x, p.y, p.branches as f64])
-            .collect();
-        write_csv(
-            &self.out.join("tip.csv"),
-            &["t", "x_tip", "y_tip", "branches"],
-            &rows,
-        )
+    fn new(out: &Path, tracking: bool) -> std::io::Result<Recorder> {
+        let file = if tracking {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(out.join("tip.csv"))?);
+            writeln!(f, "t,x_tip,y_tip,branches")?;
+            f.flush()?;
+            Some(f)
+        } else {
+            None
+        };
+        Ok(Recorder {
+            out: out.to_path_buf(),
+            track: Vec::new(),
+            file,
+        })
+    }
+
+    fn push(&mut self, t: f64, tip: Tip) -> std::io::Result<()> {
+        self.track.push((t, tip));
+        if let Some(f) = &mut self.file {
+            writeln!(f, "{},{},{},{}", t, tip.x, tip.y, tip.branches)?;
+            f.flush()?;
+        }
+        Ok(())
     }
 }
 
@@ -117,10 +135,9 @@ pub fn run<T: Real>(
     std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
     let grid = *setup.model.grid();
     let info = setup.model.info();
-    let mut rec = Recorder {
-        out: opts.out.clone(),
-        track: Vec::new(),
-    };
+    let tip_path = opts.out.join("tip.csv");
+    let mut rec = Recorder::new(&opts.out, spec.output.tip.is_some())
+        .map_err(|e| io_fail("the tip record", &tip_path, e))?;
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(steps);
         b.set_style(
@@ -148,7 +165,8 @@ pub fn run<T: Real>(
             {
                 tip = find_tip(f.view(), ts.level, ts.behind);
                 if let Some(p) = tip {
-                    rec.track.push((t, p));
+                    rec.push(t, p)
+                        .map_err(|e| io_fail("the tip record", &rec.out.join("tip.csv"), e))?;
                 }
             }
             for &(s, ts) in &snap_steps {
@@ -220,8 +238,6 @@ pub fn run<T: Real>(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    rec.write_tip()
-        .map_err(|e| io_fail("the tip record", &opts.out.join("tip.csv"), e))?;
     let wall = started.elapsed().as_secs_f64();
     let track: Vec<(f64, f64)> = rec.track.iter().map(|(t, p)| (*t, p.x)).collect();
     let fit = fit_speed(&track, grid.dx, grid.nx as f64, 10.0);
@@ -234,6 +250,12 @@ pub fn run<T: Real>(
             .iter()
             .zip(&setup.switches)
             .map(|(s, v)| (s.name.to_string(), *v))
+            .collect(),
+        params: info
+            .params
+            .iter()
+            .zip(setup.model.params())
+            .map(|(p, v)| (p.name.to_string(), v))
             .collect(),
         nx: grid.nx,
         ny: grid.ny,

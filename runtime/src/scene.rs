@@ -224,6 +224,26 @@ impl Scene {
         })
     }
 
+    /// Overrides (or adds) a parameter value, as `--set` does.
+    pub fn set_param(&mut self, name: &str, value: f64) {
+        let key = self
+            .spec
+            .params
+            .keys()
+            .find(|k| k.get_ref() == name)
+            .cloned();
+        match key {
+            Some(k) => {
+                self.spec.params.insert(k, value);
+            }
+            None => {
+                self.spec
+                    .params
+                    .insert(Spanned::new(0..0, name.to_string()), value);
+            }
+        }
+    }
+
     pub fn grid(&self) -> Grid {
         let g = &self.spec.grid;
         Grid::new(g.nx, g.ny, g.dx, g.dy)

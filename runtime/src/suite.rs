@@ -1,0 +1,253 @@
+//! Suites: a list of scenes with the values a source reports for them, run in turn
+//! and summarised as a table, a plot of the tip tracks and pictures.
+//!
+//! ```toml
+//! title = "Chapter 3"
+//! pictures = [1, 100, 200, 300]      # snapshot times shown in the report
+//! [[case]]
+//! scene = "ch3_eta20.toml"           # relative to the suite file
+//! label = "eta = 20"
+//! speed = 0.495                      # reported crack speed
+//! shape = "straight"                 # reported shape: straight or branched
+//! ```
+//!
+//! The measured shape: `straight` if the tip stays within 2 cells of its starting
+//! row and no branch is seen; `branched` if two or more branches trail the tip in
+//! at least a tenth of the samples after it started moving; `other` otherwise.
+
+use crate::output::{read_npy, write_png};
+use crate::svg::{Plot, Series};
+use serde::Deserialize;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    pub title: String,
+    #[serde(default)]
+    pub pictures: Vec<f64>,
+    #[serde(rename = "case")]
+    pub cases: Vec<Case>,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub scene: PathBuf,
+    pub label: String,
+    pub speed: Option<f64>,
+    pub shape: Option<String>,
+}
+
+impl Suite {
+    pub fn load(path: &Path) -> Result<Suite, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read suite {}: {e}", path.display()))?;
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// What one finished case measured.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    pub track: Vec<(f64, f64, f64, usize)>,
+    pub speed: Option<f64>,
+    pub status: String,
+    pub wall_seconds: f64,
+    pub cell_updates_per_second: f64,
+}
+
+pub fn read_case(dir: &Path) -> Result<Measured, String> {
+    let tip = std::fs::read_to_string(dir.join("tip.csv"))
+        .map_err(|e| format!("{}: {e}", dir.join("tip.csv").display()))?;
+    let track = tip
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            (v.len() >= 4).then(|| (v[0], v[1], v[2], v[3] as usize))
+        })
+        .collect();
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json"))
+            .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?,
+    )
+    .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?;
+    Ok(Measured {
+        track,
+        speed: summary["crack_speed"].as_f64(),
+        status: summary["status"].as_str().unwrap_or("?").to_string(),
+        wall_seconds: summary["wall_seconds"].as_f64().unwrap_or(0.0),
+        cell_updates_per_second: summary["cell_updates_per_second"].as_f64().unwrap_or(0.0),
+    })
+}
+
+/// `straight`, `branched` or `other`, by the rule in the module documentation.
+pub fn shape(track: &[(f64, f64, f64, usize)]) -> &'static str {
+    let Some(first) = track.first() else {
+        return "other";
+    };
+    let moving: Vec<_> = track.iter().filter(|p| p.1 > first.1 + 5.0).collect();
+    let branched = moving.iter().filter(|p| p.3 >= 2).count();
+    if !moving.is_empty() && branched * 10 >= moving.len() {
+        return "branched";
+    }
+    let wander = track
+        .iter()
+        .map(|p| (p.2 - first.2).abs())
+        .fold(0.0, f64::max);
+    if branched == 0 && wander <= 2.0 {
+        "straight"
+    } else {
+        "other"
+    }
+}
+
+/// Writes `table.md`, `tip_x.svg` and downscaled pictures for finished cases.
+pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Result<String, String> {
+    std::fs::create_dir_all(results)
+        .map_err(|e| format!("cannot create {}: {e}", results.display()))?;
+    let mut md = String::new();
+    let _ = writeln!(md, "### {}\n", suite.title);
+    let _ = writeln!(md, "Produced by `{command}`.\n");
+    let _ = writeln!(
+        md,
+        "| case | reported speed | measured speed | difference | reported shape | measured shape | run |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let mut series = Vec::new();
+    let mut pictures = String::new();
+    for case in &suite.cases {
+        let dir = out.join(case_dir(case));
+        let m = match read_case(&dir) {
+            Ok(m) => m,
+            Err(e) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | not run ({e}) | | {} | | |",
+                    case.label,
+                    fmt(case.speed),
+                    case.shape.as_deref().unwrap_or("")
+                );
+                continue;
+            }
+        };
+        let diff = match (m.speed, case.speed) {
+            (Some(a), Some(b)) => format!("{:+.1}%", 100.0 * (a - b) / b),
+            _ => String::new(),
+        };
+        let measured_shape = shape(&m.track);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {}, {:.0} s, {:.2e} cell-updates/s |",
+            case.label,
+            fmt(case.speed),
+            fmt(m.speed),
+            diff,
+            case.shape.as_deref().unwrap_or(""),
+            measured_shape,
+            m.status,
+            m.wall_seconds,
+            m.cell_updates_per_second
+        );
+        series.push(Series {
+            label: case.label.clone(),
+            points: m.track.iter().map(|p| (p.0, p.1)).collect(),
+            dashed: false,
+        });
+        let mut row = Vec::new();
+        for &t in &suite.pictures {
+            let npy = dir.join(format!("phi_t{t}.npy"));
+            if let Ok(a) = read_npy(&npy) {
+                let small = downscale(&a, 2);
+                let name = format!("{}_phi_t{t}.png", case_dir(case));
+                write_png(&results.join(&name), small.view(), 0.0, 1.0, 1)
+                    .map_err(|e| format!("{name}: {e}"))?;
+                row.push(format!("![{} t = {t}]({name})", case.label));
+            }
+        }
+        if !row.is_empty() {
+            let _ = writeln!(
+                pictures,
+                "\n{} at t = {}:\n\n{}",
+                case.label,
+                suite
+                    .pictures
+                    .iter()
+                    .map(|t| t.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                row.join(" ")
+            );
+        }
+    }
+    let plot = Plot {
+        title: format!("{}: tip position", suite.title),
+        x_label: "t".into(),
+        y_label: "x of the crack tip (grid units)".into(),
+        series,
+        x_range: None,
+        y_range: None,
+        width: 640.0,
+        height: 400.0,
+    };
+    std::fs::write(results.join("tip_x.svg"), plot.render())
+        .map_err(|e| format!("tip_x.svg: {e}"))?;
+    let _ = writeln!(md, "\n![tip x against t](tip_x.svg)\n{pictures}");
+    std::fs::write(results.join("table.md"), &md).map_err(|e| format!("table.md: {e}"))?;
+    Ok(md)
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| format!("{v:.3}"))
+}
+
+/// The output folder of a case: its scene's file stem.
+pub fn case_dir(case: &Case) -> String {
+    case.scene
+        .file_stem()
+        .map_or("case".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Averages `k x k` blocks, for pictures of a readable size.
+fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
+    let (ny, nx) = a.dim();
+    ndarray::Array2::from_shape_fn((ny / k, nx / k), |(j, i)| {
+        let mut s = 0.0;
+        for dj in 0..k {
+            for di in 0..k {
+                s += a[[j * k + dj, i * k + di]];
+            }
+        }
+        s / (k * k) as f64
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn classifies_tracks() {
+        let straight: Vec<_> = (0..50)
+            .map(|k| (k as f64, 100.0 + k as f64, 197.5 + 0.01 * k as f64, 1))
+            .collect();
+        assert_eq!(shape(&straight), "straight");
+        let forked: Vec<_> = (0..50)
+            .map(|k| {
+                (
+                    k as f64,
+                    100.0 + k as f64,
+                    197.5,
+                    if k > 20 { 2 } else { 1 },
+                )
+            })
+            .collect();
+        assert_eq!(shape(&forked), "branched");
+        let wandering: Vec<_> = (0..50)
+            .map(|k| (k as f64, 100.0 + k as f64, 197.5 + 0.2 * k as f64, 1))
+            .collect();
+        assert_eq!(shape(&wandering), "other");
+    }
+}

@@ -20,7 +20,7 @@ impl fmt::Display for BlowUp {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "the simulation blew up: `{}` is {} at point ({}, {}) after step {} (t = {})",
+            "the simulation blew up: `{}` is {} at point ({}, {}) after step {} (t = {:.6})",
             self.slot, self.value, self.i, self.j, self.step, self.time
         )
     }

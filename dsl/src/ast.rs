@@ -1,7 +1,7 @@
 //! The syntax tree of a model file, as written, with a span on every node.
 //!
 //! Names are not resolved here and ranks and locations are not known; see
-//! [`crate::resolve`] and [`crate::expand`] for the stages that add them.
+//! [`crate::expand`] and [`crate::place`] for the stages that add them.
 
 use crate::span::Span;
 

@@ -17,6 +17,9 @@ use crate::sym::{
 };
 use std::collections::HashMap;
 
+/// Each setting of the switches is a specialisation the macro compiles.
+pub const MAX_SWITCHES: usize = 6;
+
 /// Builtin names a model cannot redefine.
 const BUILTIN_FUNCTIONS: &[&str] = &[
     "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "dot", "pow", "tanh",
@@ -203,6 +206,16 @@ impl<'a> Expander<'a> {
             if let Item::Switch { name, doc } = item {
                 let index = self.module.switches.len() as u32;
                 self.define(name, Symbol::Switch(index));
+                if index as usize == MAX_SWITCHES {
+                    let d = Diagnostic::new(
+                        ErrorKind::Invalid,
+                        name.span,
+                        format!("a model has at most {MAX_SWITCHES} switches"),
+                    )
+                    .label("one too many")
+                    .help("every setting of the switches is compiled; use a runtime `param` for the rest");
+                    self.error(d);
+                }
                 self.module.switches.push(SwitchDef {
                     name: name.name.clone(),
                     doc: doc.clone().unwrap_or_default(),
@@ -467,7 +480,17 @@ impl<'a> Expander<'a> {
             return None;
         }
         match self.module.arena.as_num(v.comps[0]) {
-            Some(x) => Some(x),
+            Some(x) if x.is_finite() => Some(x),
+            Some(x) => {
+                let d = Diagnostic::new(
+                    ErrorKind::Invalid,
+                    e.span,
+                    format!("{what} is {x}, not a finite number"),
+                )
+                .label("this evaluates to a non-finite value");
+                self.error(d);
+                None
+            }
             None => {
                 let d = Diagnostic::new(
                     ErrorKind::Invalid,
@@ -1456,14 +1479,7 @@ impl<'a> Expander<'a> {
             self.error(d);
             return None;
         }
-        let lets = self.module.let_values();
-        let arena = &self.module.arena;
-        let spatial = arena.any_leaf(v.comps[0], &mut |l| !matches!(l, SymLeaf::Let(_)))
-            || arena.any_leaf(v.comps[0], &mut |l| match l {
-                SymLeaf::Let(c) => arena.any_leaf(lets[*c as usize], &mut |_| true),
-                _ => false,
-            });
-        if spatial {
+        if self.depends_on_space(v.comps[0]) {
             let d = Diagnostic::new(
                 ErrorKind::Invalid,
                 e.span,
@@ -1475,6 +1491,28 @@ impl<'a> Expander<'a> {
             return None;
         }
         Some(v.comps[0])
+    }
+}
+
+impl Expander<'_> {
+    /// Whether an expression reads a field or takes a difference, looking through
+    /// `let` definitions and function applications.
+    fn depends_on_space(&self, id: SymId) -> bool {
+        let arena = &self.module.arena;
+        let lets = &self.module.let_comps;
+        let mut stack = vec![id];
+        let mut seen = std::collections::HashSet::new();
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            match arena.node(n) {
+                crate::expr::Node::Leaf(SymLeaf::Slot(_) | SymLeaf::Spatial(..)) => return true,
+                crate::expr::Node::Leaf(SymLeaf::Let(c)) => stack.push(lets[*c as usize].value),
+                other => stack.extend(other.children()),
+            }
+        }
+        false
     }
 }
 

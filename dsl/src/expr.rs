@@ -352,7 +352,7 @@ impl<L: Leaf> Arena<L> {
                 if let Node::Neg(na) = *self.node(a) {
                     return self.bin(BinOp::Sub, b, na);
                 }
-                // So does addition.
+                // Addition commutes exactly in floating point: one order for both.
                 if self.as_num(a).is_none() && self.as_num(b).is_none() && b < a {
                     return self.intern(Node::Bin(BinOp::Add, b, a));
                 }
@@ -387,7 +387,9 @@ impl<L: Leaf> Arena<L> {
                 if self.is_num(b, -1.0) {
                     return self.neg(a);
                 }
-                // Fold a product of numbers into one: 2 * (3 * x) = 6 * x.
+                // Fold a product of numbers into one: 2 * (3 * x) = 6 * x. This
+                // reassociates, so it is exact only when one factor is a power of two;
+                // both the interpreter and the generated code see the folded form.
                 if let (Some(x), Node::Bin(BinOp::Mul, c, d)) =
                     (self.as_num(a), self.node(b).clone())
                     && let Some(y) = self.as_num(c)
@@ -410,8 +412,7 @@ impl<L: Leaf> Arena<L> {
                 }
                 // Division by a power of two is an exact multiplication: x / 2 = 0.5 * x.
                 if let Some(c) = self.as_num(b)
-                    && c != 0.0
-                    && c.abs().log2().fract() == 0.0
+                    && is_power_of_two(c)
                 {
                     let r = self.num(1.0 / c);
                     return self.bin(BinOp::Mul, r, a);
@@ -703,6 +704,12 @@ impl<L: Leaf> Arena<L> {
             Node::Leaf(l) => names.leaf(l, out),
         }
     }
+}
+
+/// Whether `c` is plus or minus a power of two whose reciprocal is also normal, so
+/// that `x / c == (1 / c) * x` exactly.
+fn is_power_of_two(c: f64) -> bool {
+    c.is_normal() && c.to_bits() & ((1u64 << 52) - 1) == 0 && (1.0 / c).is_normal()
 }
 
 /// Shortest text that reads back as the same `f64`.

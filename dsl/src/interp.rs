@@ -9,9 +9,10 @@
 //! - forward Euler: `x_new = x + dt * rate(old state)`;
 //! - second order, semi-implicit Euler: `v_new = v + dt * a(old)`, `u_new = u + dt * v_new`;
 //!   forward Euler: `u_new = u + dt * v`, `v_new = v + dt * a(old)`;
-//! - then the constraints in file order: `hold until T` keeps the old value (and old
-//!   velocity) while `t < T`; `irreversible below c` takes `min(new, old)` where
-//!   `old < c`; `clamp [lo, hi]` takes `min(max(new, lo), hi)`.
+//! - then `hold until T` (wherever it is written) keeps the old value and velocity
+//!   while `t < T`; then the other constraints in file order: `irreversible below c`
+//!   takes `min(new, old)` where `old < c`; `clamp [lo, hi]` takes
+//!   `min(max(new, lo), hi)`.
 
 use crate::expr::Node;
 use crate::module::Integrator;

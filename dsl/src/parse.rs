@@ -12,7 +12,7 @@ struct ModelParser;
 
 /// Parses a model file. A syntax error stops parsing, so at most one is reported.
 pub fn parse(text: &str) -> Result<Model, Diagnostic> {
-    let mut pairs = ModelParser::parse(Rule::file, text).map_err(syntax_error)?;
+    let mut pairs = ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     let mut inner = file.into_inner();
     let model_decl = inner
@@ -35,15 +35,23 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
 /// Parses a lone expression in the model language (scene files use these for
 /// initial conditions). Spans are byte offsets into `text`.
 pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
-    let mut pairs = ModelParser::parse(Rule::expression, text).map_err(syntax_error)?;
+    let mut pairs =
+        ModelParser::parse(Rule::expression, text).map_err(|e| syntax_error(e, text))?;
     let top = pairs.next().expect("the expression rule yields one pair");
     let e = top.into_inner().next().expect("grammar: an expression");
     Ok(expr(e))
 }
 
-fn syntax_error(e: pest::error::Error<Rule>) -> Diagnostic {
+fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
     let (start, end) = match e.location {
-        pest::error::InputLocation::Pos(p) => (p, p + 1),
+        // One character, however many bytes it takes.
+        pest::error::InputLocation::Pos(p) => (
+            p,
+            p + text
+                .get(p..)
+                .and_then(|r| r.chars().next())
+                .map_or(1, char::len_utf8),
+        ),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
     let expected = match &e.variant {
@@ -186,8 +194,38 @@ fn rank(pair: Pair<Rule>) -> Rank {
 
 /// Skips keyword tokens, which carry no information once the rule is known.
 fn significant(pair: Pair<Rule>) -> impl Iterator<Item = Pair<Rule>> {
-    pair.into_inner()
-        .filter(|p| !format!("{:?}", p.as_rule()).starts_with("kw_"))
+    pair.into_inner().filter(|p| !is_keyword(p.as_rule()))
+}
+
+fn is_keyword(rule: Rule) -> bool {
+    use Rule::*;
+    matches!(
+        rule,
+        kw_model
+            | kw_grid
+            | kw_spacing
+            | kw_param
+            | kw_const
+            | kw_switch
+            | kw_field
+            | kw_input
+            | kw_let
+            | kw_energy
+            | kw_fn
+            | kw_update
+            | kw_order
+            | kw_velocity
+            | kw_by
+            | kw_clamp
+            | kw_irreversible
+            | kw_below
+            | kw_hold
+            | kw_until
+            | kw_if
+            | kw_then
+            | kw_else
+            | kw_not
+    )
 }
 
 fn item(pair: Pair<Rule>) -> Item {
@@ -612,6 +650,14 @@ mod tests {
         assert_eq!(u.integrator.as_ref().unwrap().name, "forward_euler");
         assert_eq!(u.constraints.len(), 3);
         assert!(u.constraints[1].guard.is_some());
+    }
+
+    #[test]
+    fn a_syntax_error_at_a_non_ascii_character_renders() {
+        let text = "model m\nparam λ = 1\n";
+        let e = parse(text).unwrap_err();
+        let file = crate::span::SourceFile::new("m.pf", text);
+        assert!(e.render(&file).contains("m.pf:2:7"), "{}", e.render(&file));
     }
 
     #[test]

@@ -165,8 +165,9 @@ impl<'m> Placer<'m> {
                 });
             }
         }
+        let mut seen = std::collections::HashSet::new();
         self.errors
-            .dedup_by(|a, b| a.span == b.span && a.message == b.message);
+            .retain(|e| seen.insert((e.span, e.message.clone())));
         if self.errors.is_empty() {
             self.check_guards();
         }
@@ -675,7 +676,9 @@ impl<'m> Placer<'m> {
     }
 
     /// `a / b`; dividing by something the same at every point becomes multiplying by
-    /// its reciprocal, computed once per step.
+    /// its reciprocal, computed once per step. This rounds differently from the
+    /// division (unless `b` is a power of two); the interpreter and the generated
+    /// code both see the product, so they still agree bitwise.
     fn divide(&mut self, a: StId, b: StId) -> StId {
         if self.is_invariant(b) && self.prog.arena.as_num(b) != Some(1.0) {
             let arena = &mut self.prog.arena;

@@ -272,37 +272,21 @@ fn cost(prog: &Program, root: StId) -> usize {
         .count()
 }
 
-/// Buffered intermediates with equal windows share a loop, split into waves where a
-/// member reads another anywhere but at its own point (the other must be complete).
+/// Buffered intermediates with equal windows share a loop. (A member reads another
+/// member only at its own point: a window is the union of its consumers' windows
+/// shifted by the offsets they read at, so equal windows mean offset zero.)
 fn group_stages(prog: &Program, buffered: &[bool], windows: &[Option<Window>]) -> Vec<Stage> {
-    let mut groups: BTreeMap<(Window, usize), Vec<u32>> = BTreeMap::new();
-    let mut wave = vec![0usize; buffered.len()];
+    let mut groups: BTreeMap<Window, Vec<u32>> = BTreeMap::new();
     for k in 0..buffered.len() {
-        if !buffered[k] {
-            continue;
+        if buffered[k] {
+            let w = windows[k].expect("buffered intermediates have a window");
+            groups.entry(w).or_default().push(k as u32);
         }
-        let w = windows[k].expect("buffered intermediates have a window");
-        let mut my_wave = 0;
-        visit(
-            prog,
-            buffered,
-            prog.intermediates[k].value,
-            0,
-            0,
-            &mut |a, di, dj| {
-                if windows[a as usize] == Some(w) {
-                    let extra = usize::from((di, dj) != (0, 0));
-                    my_wave = my_wave.max(wave[a as usize] + extra);
-                }
-            },
-        );
-        wave[k] = my_wave;
-        groups.entry((w, my_wave)).or_default().push(k as u32);
     }
     // Order: a stage runs after every stage it reads from.
     let mut stages: Vec<Stage> = groups
         .into_iter()
-        .map(|((window, _), members)| Stage { window, members })
+        .map(|(window, members)| Stage { window, members })
         .collect();
     let mut ordered = Vec::new();
     let mut done: HashSet<u32> = HashSet::new();
@@ -358,6 +342,8 @@ fn required_halo(
     }
     for (k, w) in windows.iter().enumerate() {
         if let (true, Some(w)) = (buffered[k], w) {
+            // The window itself must fit: its loop runs over these columns and rows.
+            take(*w, 0, 0);
             visit_reads(
                 prog,
                 buffered,
@@ -368,9 +354,13 @@ fn required_halo(
             );
         }
     }
-    // Derived quantities are evaluated with everything inline on the interior.
+    // Derived quantities (the `let`s) are evaluated with everything inline on the interior.
     let none = vec![false; buffered.len()];
-    for inter in &prog.intermediates {
+    for inter in prog
+        .intermediates
+        .iter()
+        .filter(|i| matches!(i.origin, crate::stencil::Origin::Let(_)))
+    {
         visit_reads(prog, &none, inter.value, 0, 0, &mut |di, dj| {
             take(update, di, dj)
         });

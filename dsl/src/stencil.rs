@@ -235,6 +235,7 @@ impl Program {
     pub fn print(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "program {}", self.name);
+        let halo = self.halo();
         for (k, s) in self.slots.iter().enumerate() {
             let f = &self.fields[s.field];
             let role = match (f.role, s.kind) {
@@ -243,7 +244,7 @@ impl Program {
                 (Role::SecondOrder, _) => "evolved order 2",
                 (Role::Input, _) => "input",
             };
-            let halo = self.halo()[k];
+            let halo = halo[k];
             let _ = writeln!(
                 out,
                 "  slot {} @ {}: {role}, halo {halo}",

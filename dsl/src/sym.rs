@@ -225,15 +225,16 @@ impl<'a> Differentiator<'a> {
                         let s = a.call(Func::Sin, vec![x]);
                         a.neg(s)
                     }
-                    Func::Abs => a.div(x, id),
-                    Func::Min | Func::Max => {
+                    Func::Abs | Func::Min | Func::Max => {
                         return Err(Diagnostic::new(
                             ErrorKind::Invalid,
                             a.span(id),
                             format!("`{}` has no derivative here", f.name()),
                         )
                         .label("differentiated through this call")
-                        .help("write the energy without min/max, or differentiate by hand"));
+                        .help(
+                            "write the energy without abs, min or max, or differentiate by hand",
+                        ));
                     }
                 };
                 a.mul(outer, dx)

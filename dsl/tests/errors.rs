@@ -109,6 +109,30 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model("update u'' = div(sym_grad(u))\nupdate phi' = lap9(phi)\n"),
         ),
         (
+            "non_finite_default",
+            ErrorKind::Invalid,
+            model(&format!("{UPDATES}param big = 1e999\n")),
+        ),
+        (
+            "too_many_switches",
+            ErrorKind::Invalid,
+            model(&format!(
+                "{UPDATES}switch s1\nswitch s2\nswitch s3\nswitch s4\nswitch s5\nswitch s6\n"
+            )),
+        ),
+        (
+            "abs_not_differentiable",
+            ErrorKind::Invalid,
+            model(&format!(
+                "{UPDATES}energy E = abs(phi)\nlet s = d(E)/d(phi)\n"
+            )),
+        ),
+        (
+            "syntax_non_ascii",
+            ErrorKind::Syntax,
+            model(&format!("{UPDATES}let e = phi − 1\n")),
+        ),
+        (
             "derivative_not_pointwise",
             ErrorKind::Invalid,
             model(&format!(

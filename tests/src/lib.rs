@@ -16,4 +16,6 @@ stagger_macros::model!(
     module = "elastic_wave_recompute"
 );
 
+stagger_macros::model!("models/small/awkward_names.pf");
+
 pub mod harness;

@@ -83,3 +83,14 @@ fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
         }
     }
 }
+
+#[test]
+fn a_model_whose_names_collide_with_the_generators_matches_interpreter_bitwise() {
+    for bits in 0..8u32 {
+        let switches = [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0];
+        let grid = Grid::new(16, 14, 0.25, 0.25);
+        let mut m = state::build::<f64>(grid, &switches);
+        randomize(&mut *m, &mut Rng::new(20 + bits as u64), &|_| (0.0, 1.0));
+        assert_bitwise(&mut *m, state::SOURCE, 100, 0.005);
+    }
+}

@@ -47,10 +47,23 @@ pub enum Context {
 }
 
 /// Invariant values (the same at every point of a step), shared by all row functions
-/// of a model: each becomes a field of the generated `Invariants` struct.
-#[derive(Default)]
+/// of a model: each becomes a field of the generated `Invariants` struct and a local
+/// of the `invariants` function, whose own names (`p`, `grid`, `t`, `dt`) stay free.
 pub struct Invariants {
     pub names: BTreeMap<StId, Ident>,
+    /// Hold flags by update index.
+    pub holds: BTreeMap<usize, Ident>,
+    namer: Namer,
+}
+
+impl Default for Invariants {
+    fn default() -> Self {
+        Invariants {
+            names: BTreeMap::new(),
+            holds: BTreeMap::new(),
+            namer: Namer::reserving(&["p", "grid", "t", "dt"]),
+        }
+    }
 }
 
 impl Invariants {
@@ -59,13 +72,28 @@ impl Invariants {
             return n.clone();
         }
         let name = match prog.arena.node(id) {
-            Node::Param(k) => super::names::field_name(&prog.params[*k as usize].name),
-            Node::Spacing(a) => super::names::field_name(&prog.spacing_names[*a as usize]),
-            Node::Time => ident("t"),
-            _ => ident(&format!("c{}", self.names.len())),
+            Node::Param(k) => self.namer.fresh(&prog.params[*k as usize].name),
+            Node::Spacing(a) => self.namer.fresh(&prog.spacing_names[*a as usize]),
+            Node::Time => self.namer.fresh("time"),
+            _ => {
+                let k = self.names.len();
+                self.namer.fresh(&format!("c{k}"))
+            }
         };
         self.names.insert(id, name.clone());
         name
+    }
+
+    /// The flag that says update `u` is held during this step.
+    pub fn hold_flag(&mut self, prog: &Program, u: usize) -> Ident {
+        if let Some(f) = self.holds.get(&u) {
+            return f.clone();
+        }
+        let f = self
+            .namer
+            .fresh(&format!("held_{}", prog.fields[prog.updates[u].field].name));
+        self.holds.insert(u, f.clone());
+        f
     }
 }
 
@@ -82,6 +110,7 @@ enum Prec {
 pub struct Emitter<'a> {
     prog: &'a Program,
     sched: &'a Schedule,
+    names: &'a super::names::ModelNames,
     ctx: Context,
     pub namer: Namer,
     pub invariants: &'a mut Invariants,
@@ -99,12 +128,14 @@ impl<'a> Emitter<'a> {
     pub fn new(
         prog: &'a Program,
         sched: &'a Schedule,
+        names: &'a super::names::ModelNames,
         ctx: Context,
         invariants: &'a mut Invariants,
     ) -> Self {
         Emitter {
             prog,
             sched,
+            names,
             ctx,
             namer: Namer::new(),
             invariants,
@@ -255,6 +286,8 @@ impl<'a> Emitter<'a> {
                         let m = ident(f.name());
                         quote! { #a.#m(#b) }
                     }
+                    // `ln` is the natural logarithm of `Float` (its `log` takes a base).
+                    Func::Log => quote! { #a.ln() },
                     _ => {
                         let m = ident(f.name());
                         quote! { #a.#m() }
@@ -263,7 +296,7 @@ impl<'a> Emitter<'a> {
                 (t, Prec::Atom)
             }
             Node::Select(c, a, b) => {
-                let sw = super::names::const_generic(&self.prog.switches[c.switch as usize].name);
+                let sw = self.names.switches[c.switch as usize].clone();
                 let cond = if c.negated {
                     quote! { !#sw }
                 } else {

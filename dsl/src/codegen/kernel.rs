@@ -8,7 +8,7 @@
 
 use super::Generics;
 use super::emit::{Context, Emitter, Invariants, RowSlice, Source};
-use super::names::{field_name, ident};
+use super::names::{ModelNames, ident};
 use crate::module::Integrator;
 use crate::schedule::Schedule;
 use crate::stencil::{Constraint, Program};
@@ -32,17 +32,6 @@ pub enum Output {
     Ring(u32),
     /// The single output of a derived quantity.
     Derived,
-}
-
-pub fn ring_name(prog: &Program, k: u32) -> Ident {
-    format_ident!(
-        "buf_{}",
-        super::names::sanitize(&prog.intermediates[k as usize].name)
-    )
-}
-
-pub fn slot_field(prog: &Program, s: u32) -> Ident {
-    field_name(&prog.slots[s as usize].name)
 }
 
 fn doc_line(prog: &Program, span: crate::span::Span) -> String {
@@ -118,8 +107,14 @@ fn assemble(
 }
 
 /// The update loop: every update at one row.
-pub fn update_row(prog: &Program, sched: &Schedule, g: &Generics, inv: &mut Invariants) -> RowFn {
-    let mut em = Emitter::new(prog, sched, Context::Update, inv);
+pub fn update_row(
+    prog: &Program,
+    sched: &Schedule,
+    names: &ModelNames,
+    g: &Generics,
+    inv: &mut Invariants,
+) -> RowFn {
+    let mut em = Emitter::new(prog, sched, names, Context::Update, inv);
     for u in &prog.updates {
         for &r in &u.rates {
             em.count(r, 0, 0);
@@ -189,14 +184,14 @@ pub fn update_row(prog: &Program, sched: &Schedule, g: &Generics, inv: &mut Inva
                 }
             }
             if held {
-                let flag = format_ident!("held_{}", ui);
+                let flag = em.invariants.hold_flag(prog, ui);
                 let restore_v = v_pair.as_ref().map(|(_, v, vn)| quote! { #vn = #v; });
                 em.stmts
                     .push(quote! { if inv.#flag { #x_new = #x; #restore_v } });
             }
             for c in &u.constraints {
                 let guard = c.guard.map(|g| {
-                    let sw = super::names::const_generic(&prog.switches[g.switch as usize].name);
+                    let sw = names.switches[g.switch as usize].clone();
                     if g.negated {
                         quote! { !#sw }
                     } else {
@@ -225,11 +220,13 @@ pub fn update_row(prog: &Program, sched: &Schedule, g: &Generics, inv: &mut Inva
                 let doc = doc_line(prog, c.span);
                 em.stmts.push(quote! { #[doc = #doc] #stmt });
             }
-            let out = format_ident!("out_{}", slot_field(prog, s));
+            let out = format_ident!("out_{}", names.slots[s as usize]);
+            em.namer.reserve(&out);
             writes.push(quote! { *#out.get_unchecked_mut(i) = #x_new; });
             outputs.push((out, Output::Slot(s)));
             if let Some((vslot, _, v_new)) = v_pair {
-                let out = format_ident!("out_{}", slot_field(prog, vslot));
+                let out = format_ident!("out_{}", names.slots[vslot as usize]);
+                em.namer.reserve(&out);
                 writes.push(quote! { *#out.get_unchecked_mut(i) = #v_new; });
                 outputs.push((out, Output::Slot(vslot)));
             }
@@ -251,18 +248,19 @@ fn em_load(em: &mut Emitter, slot: u32) -> TokenStream {
 pub fn stage_row(
     prog: &Program,
     sched: &Schedule,
+    names: &ModelNames,
     s: usize,
     g: &Generics,
     inv: &mut Invariants,
 ) -> RowFn {
     let stage = &sched.stages[s];
-    let mut em = Emitter::new(prog, sched, Context::Stage(s), inv);
+    let mut em = Emitter::new(prog, sched, names, Context::Stage(s), inv);
     for &m in &stage.members {
         em.count(prog.intermediates[m as usize].value, 0, 0);
     }
     let mut outputs = Vec::new();
     let mut writes = Vec::new();
-    let mut names = Vec::new();
+    let mut described = Vec::new();
     for &m in &stage.members {
         let inter = &prog.intermediates[m as usize];
         let value = em.value(inter.value, 0, 0);
@@ -270,14 +268,15 @@ pub fn stage_row(
         let doc = doc_line(prog, inter.span);
         em.stmts.push(quote! { #[doc = #doc] let #n = #value; });
         em.locals.insert(m, n.clone());
-        let out = ring_name(prog, m);
+        let out = names.rings[m as usize].clone();
+        em.namer.reserve(&out);
         writes.push(quote! { *#out.get_unchecked_mut(i) = #n; });
         outputs.push((out, Output::Ring(m)));
-        names.push(format!("`{}` @ {}", inter.name, inter.location.keyword()));
+        described.push(format!("`{}` @ {}", inter.name, inter.location.keyword()));
     }
     let doc = format!(
         " Stage {s}: computes {} at one row, into row buffers.",
-        names.join(", ")
+        described.join(", ")
     );
     assemble(format_ident!("stage_{}", s), doc, g, em, outputs, writes)
 }
@@ -286,12 +285,13 @@ pub fn stage_row(
 pub fn derived_row(
     prog: &Program,
     sched: &Schedule,
+    names: &ModelNames,
     k: usize,
     g: &Generics,
     inv: &mut Invariants,
 ) -> RowFn {
     let inter = &prog.intermediates[k];
-    let mut em = Emitter::new(prog, sched, Context::Derived, inv);
+    let mut em = Emitter::new(prog, sched, names, Context::Derived, inv);
     em.count(inter.value, 0, 0);
     let value = em.value(inter.value, 0, 0);
     let n = em.namer.fresh(&inter.name);
@@ -304,7 +304,7 @@ pub fn derived_row(
         inter.name,
         inter.location.keyword()
     );
-    let name = format_ident!("derived_{}", super::names::sanitize(&inter.name));
+    let name = names.derived[k].clone();
     assemble(name, doc, g, em, vec![(out, Output::Derived)], writes)
 }
 
@@ -325,7 +325,7 @@ fn row_at(base: &Ident, dj: i32) -> TokenStream {
 
 /// Arguments for a call of `f` computing row `r` (an `isize` expression).
 pub fn call_args(
-    prog: &Program,
+    names: &ModelNames,
     f: &RowFn,
     r: &Ident,
     band_offset: Option<&Ident>,
@@ -335,11 +335,11 @@ pub fn call_args(
         let row = row_at(r, s.dj);
         args.push(match s.source {
             Source::Slot(slot) => {
-                let field = slot_field(prog, slot);
+                let field = &names.slots[slot as usize];
                 quote! { now.#field.row(#row) }
             }
             Source::Ring(k) => {
-                let ring = ring_name(prog, k);
+                let ring = names.rings[k as usize].clone();
                 quote! { #ring.row(#row) }
             }
         });
@@ -347,12 +347,12 @@ pub fn call_args(
     for (_, o) in &f.outputs {
         args.push(match *o {
             Output::Slot(slot) => {
-                let field = slot_field(prog, slot);
+                let field = &names.slots[slot as usize];
                 let off = band_offset.expect("update outputs are band rows");
                 quote! { &mut band.#field[#off..#off + stride] }
             }
             Output::Ring(k) => {
-                let ring = ring_name(prog, k);
+                let ring = names.rings[k as usize].clone();
                 quote! { #ring.row_mut(#r) }
             }
             Output::Derived => quote! { out },
@@ -363,7 +363,7 @@ pub fn call_args(
 
 /// The sweep over one band of rows: stages ahead of the update loop, then it.
 pub fn sweep_band(
-    prog: &Program,
+    names: &ModelNames,
     sched: &Schedule,
     g: &Generics,
     stages: &[RowFn],
@@ -380,11 +380,11 @@ pub fn sweep_band(
     for (s, (stage, f)) in sched.stages.iter().zip(stages).enumerate() {
         let rows = Literal::usize_unsuffixed(stage.ring_rows());
         for &m in &stage.members {
-            let ring = ring_name(prog, m);
+            let ring = names.rings[m as usize].clone();
             rings.push(quote! { let mut #ring = rt::bands::RowRing::<T>::new(#rows, stride); });
         }
         let name = &f.name;
-        let args = call_args(prog, f, &r, None);
+        let args = call_args(names, f, &r, None);
         let lead = row_at(&j, stage.lead());
         let first = row_at(&ident("j0"), stage.window.rows.0);
         let i0 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.0) as usize);
@@ -403,7 +403,7 @@ pub fn sweep_band(
             }
         });
     }
-    let update_args = call_args(prog, update, &j, Some(&o));
+    let update_args = call_args(names, update, &j, Some(&o));
     let prime = Literal::isize_unsuffixed(sched.prime as isize);
     quote! {
         /// Sweeps one band of rows: each clock tick runs the stages for the rows

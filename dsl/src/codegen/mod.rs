@@ -18,7 +18,7 @@ use crate::module::SlotKind;
 use crate::schedule::Schedule;
 use crate::stencil::{Constraint, Origin, Program, StId};
 use emit::{Invariants, number};
-use names::{camel, const_generic, field_name, ident};
+use names::{ModelNames, field_name, ident};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
@@ -32,12 +32,8 @@ pub struct Generics {
     pub ty: TokenStream,
 }
 
-fn generics(prog: &Program) -> Generics {
-    let sw: Vec<_> = prog
-        .switches
-        .iter()
-        .map(|s| const_generic(&s.name))
-        .collect();
+fn generics(names: &ModelNames) -> Generics {
+    let sw = &names.switches;
     Generics {
         decl: quote! { <T: rt::Real #(, const #sw: bool)*> },
         args: quote! { ::<T #(, #sw)*> },
@@ -62,12 +58,13 @@ pub fn generate(
     source_path: Option<&str>,
     module_name: Option<&str>,
 ) -> TokenStream {
-    let g = generics(prog);
+    let names = ModelNames::new(prog);
+    let g = generics(&names);
     let mut inv = Invariants::default();
     let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
-        .map(|s| kernel::stage_row(prog, sched, s, &g, &mut inv))
+        .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv))
         .collect();
-    let update = kernel::update_row(prog, sched, &g, &mut inv);
+    let update = kernel::update_row(prog, sched, &names, &g, &mut inv);
     let derived_list: Vec<usize> = prog
         .intermediates
         .iter()
@@ -77,7 +74,7 @@ pub fn generate(
         .collect();
     let derived: Vec<kernel::RowFn> = derived_list
         .iter()
-        .map(|&k| kernel::derived_row(prog, sched, k, &g, &mut inv))
+        .map(|&k| kernel::derived_row(prog, sched, &names, k, &g, &mut inv))
         .collect();
     // Hold flags need their times among the invariants.
     let mut holds = Vec::new();
@@ -94,24 +91,20 @@ pub fn generate(
             holds.push((ui, times));
         }
     }
-    let sweep = kernel::sweep_band(prog, sched, &g, &stages, &update);
-    let invariants = invariants_tokens(prog, &g, &mut inv, &holds);
+    let sweep = kernel::sweep_band(&names, sched, &g, &stages, &update);
+    let invariants = invariants_tokens(prog, &names, &g, &mut inv, &holds);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.name));
-    let type_name = format_ident!("{}", camel(&prog.name));
+    let type_name = names.type_name.clone();
     let decl = &g.decl;
     let ty = &g.ty;
     let args = &g.args;
     let halo = Literal::usize_unsuffixed(sched.halo);
     let include = source_path.map(|p| quote! { const _MODEL_FILE: &[u8] = include_bytes!(#p); });
     let info = info_tokens(prog, sched, source_path, &derived_list);
-    let params = params_tokens(prog);
+    let params = params_tokens(prog, &names);
     let n_sw = prog.switches.len();
-    let sw_idents: Vec<_> = prog
-        .switches
-        .iter()
-        .map(|s| const_generic(&s.name))
-        .collect();
+    let sw_idents: Vec<_> = names.switches.clone();
     let variant_expr = if n_sw == 0 {
         quote! { 0 }
     } else {
@@ -132,11 +125,15 @@ pub fn generate(
     let n_slots = Literal::usize_unsuffixed(prog.slots.len());
     let n_variants = Literal::usize_unsuffixed(1 << n_sw);
 
-    let slot_fields: Vec<_> = prog.slots.iter().map(|s| field_name(&s.name)).collect();
+    let slot_fields: Vec<_> = names.slots.clone();
     let evolved: Vec<usize> = (0..prog.slots.len())
         .filter(|&k| prog.slots[k].kind != SlotKind::Input)
         .collect();
     let evolved_fields: Vec<_> = evolved.iter().map(|&k| slot_fields[k].clone()).collect();
+    let slices: Vec<_> = evolved_fields
+        .iter()
+        .map(|f| format_ident!("slices_{}", f))
+        .collect();
     let slot_docs: Vec<String> = prog
         .slots
         .iter()
@@ -169,7 +166,7 @@ pub fn generate(
             let d = Literal::usize_unsuffixed(d);
             let name = &f.name;
             let r = ident("j");
-            let call = kernel::call_args(prog, f, &r, None);
+            let call = kernel::call_args(&names, f, &r, None);
             quote! {
                 #d => {
                     for j in 0..ny as isize {
@@ -312,12 +309,12 @@ pub fn generate(
                     let (nx, ny) = (self.grid.nx, self.grid.ny);
                     let stride = nx + 2 * HALO;
                     let rows = rt::bands::band_rows(ny);
-                    #(let mut #evolved_fields = rt::bands::split_rows(&mut self.next.#evolved_fields, rows).into_iter();)*
+                    #(let mut #slices = rt::bands::split_rows(&mut self.next.#evolved_fields, rows).into_iter();)*
                     let bands: Vec<Band<'_, T>> = (0..ny.div_ceil(rows))
                         .map(|b| Band {
                             j0: b * rows,
                             j1: ((b + 1) * rows).min(ny),
-                            #(#evolved_fields: #evolved_fields.next().expect("one slice per band"),)*
+                            #(#evolved_fields: #slices.next().expect("one slice per band"),)*
                         })
                         .collect();
                     let now = &self.now;
@@ -401,6 +398,7 @@ fn used_with_derived(prog: &Program, switches: &[bool], derived: &[usize]) -> Ve
 
 fn invariants_tokens(
     prog: &Program,
+    names: &ModelNames,
     g: &Generics,
     inv: &mut Invariants,
     holds: &[(usize, Vec<(StId, Option<crate::expr::Cond>)>)],
@@ -430,7 +428,7 @@ fn invariants_tokens(
         let node = prog.arena.node(id).clone();
         let expr = match node {
             Node::Param(k) => {
-                let f = field_name(&prog.params[k as usize].name);
+                let f = &names.params[k as usize];
                 quote! { T::lit(p.#f) }
             }
             Node::Spacing(a) => {
@@ -472,7 +470,7 @@ fn invariants_tokens(
                 }
             }
             Node::Select(c, a, b) => {
-                let sw = const_generic(&prog.switches[c.switch as usize].name);
+                let sw = &names.switches[c.switch as usize];
                 let cond = if c.negated {
                     quote! { !#sw }
                 } else {
@@ -493,7 +491,7 @@ fn invariants_tokens(
     let mut flags = Vec::new();
     let mut flag_fields = Vec::new();
     for (ui, times) in holds {
-        let flag = format_ident!("held_{}", ui);
+        let flag = inv.hold_flag(prog, *ui);
         let conds: Vec<TokenStream> = times
             .iter()
             .map(|(time, guard)| {
@@ -501,7 +499,7 @@ fn invariants_tokens(
                 let c = quote! { T::lit(t) < #tv };
                 match guard {
                     Some(gd) => {
-                        let sw = const_generic(&prog.switches[gd.switch as usize].name);
+                        let sw = &names.switches[gd.switch as usize];
                         let gcond = if gd.negated {
                             quote! { !#sw }
                         } else {
@@ -599,8 +597,8 @@ fn info_tokens(
     }
 }
 
-fn params_tokens(prog: &Program) -> TokenStream {
-    let fields: Vec<_> = prog.params.iter().map(|p| field_name(&p.name)).collect();
+fn params_tokens(prog: &Program, names: &ModelNames) -> TokenStream {
+    let fields: Vec<_> = names.params.clone();
     let defaults: Vec<f64> = prog.params.iter().map(|p| p.default).collect();
     let docs: Vec<String> = prog
         .params

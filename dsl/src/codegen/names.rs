@@ -96,6 +96,78 @@ impl Namer {
     }
 }
 
+impl Namer {
+    /// A namer that will never hand out these names.
+    pub fn reserving(names: &[&str]) -> Self {
+        let mut n = Namer::new();
+        n.used.extend(names.iter().map(|s| s.to_string()));
+        n
+    }
+
+    /// Marks a name as taken (a parameter the generator names itself).
+    pub fn reserve(&mut self, name: &Ident) {
+        self.used.insert(name.to_string());
+    }
+}
+
+/// Every identifier the generated module derives from model names, made once so
+/// that none collides with another or with the generator's own.
+pub struct ModelNames {
+    /// `State` field of each slot.
+    pub slots: Vec<Ident>,
+    /// Row buffer of each intermediate (`buf_sigma_xx`).
+    pub rings: Vec<Ident>,
+    /// Row function evaluating each intermediate as a derived quantity.
+    pub derived: Vec<Ident>,
+    /// Const generic of each switch (`THERMAL`).
+    pub switches: Vec<Ident>,
+    /// `Params` field of each parameter.
+    pub params: Vec<Ident>,
+    /// The model type (`Fracture`).
+    pub type_name: Ident,
+}
+
+impl ModelNames {
+    pub fn new(prog: &crate::stencil::Program) -> Self {
+        let mut fields = Namer::new();
+        let slots = prog.slots.iter().map(|s| fields.fresh(&s.name)).collect();
+        let mut rings = Namer::new();
+        let rings = prog
+            .intermediates
+            .iter()
+            .map(|i| rings.fresh(&format!("buf_{}", sanitize(&i.name))))
+            .collect();
+        let mut fns = Namer::new();
+        let derived = prog
+            .intermediates
+            .iter()
+            .map(|i| fns.fresh(&format!("derived_{}", sanitize(&i.name))))
+            .collect();
+        let mut generics = Namer::reserving(&["T"]);
+        let switches = prog
+            .switches
+            .iter()
+            .map(|s| generics.fresh(&sanitize(&s.name).to_ascii_uppercase()))
+            .collect();
+        let mut params = Namer::new();
+        let params = prog.params.iter().map(|p| params.fresh(&p.name)).collect();
+        let mut ty = camel(&prog.name);
+        if ["State", "Next", "Band", "Invariants", "Params", "Real"].contains(&ty.as_str())
+            || ty.is_empty()
+        {
+            ty.push_str("Model");
+        }
+        ModelNames {
+            slots,
+            rings,
+            derived,
+            switches,
+            params,
+            type_name: ident(&ty),
+        }
+    }
+}
+
 /// A type or const-generic name: `fracture` -> `Fracture`, `thermal` -> `THERMAL`.
 pub fn camel(name: &str) -> String {
     sanitize(name)
@@ -119,10 +191,6 @@ pub fn field_name(name: &str) -> Ident {
     } else {
         ident(&s)
     }
-}
-
-pub fn const_generic(name: &str) -> Ident {
-    ident(&sanitize(name).to_ascii_uppercase())
 }
 
 #[cfg(test)]

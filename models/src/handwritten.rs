@@ -12,7 +12,8 @@
 //!
 //! Choices the document leaves open follow `models/fracture.pf`: the broken-material
 //! damping uses the four-cell average of `phi` at the vertex; `phi` is held while
-//! `t < t_hold`; where `phi < phi_heal` it may not increase.
+//! `t < t_hold`; where `phi < phi_heal` it may not increase; with `bounded` it is
+//! kept in `[0, 1]`.
 
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -34,7 +35,7 @@ pub struct Params {
 pub struct HandFracture {
     grid: Grid,
     pub p: Params,
-    switches: [bool; 2],
+    switches: [bool; 3],
     h: usize,
     /// ux uy vx vy phi dT f, as the generated model orders its slots.
     fields: Vec<Field<f64>>,
@@ -60,7 +61,7 @@ fn info() -> &'static ModelInfo {
 }
 
 impl HandFracture {
-    pub fn new(grid: Grid, thermal: bool, damping: bool) -> Self {
+    pub fn new(grid: Grid, thermal: bool, damping: bool, bounded: bool) -> Self {
         let h = 1;
         let locs = [
             Location::Vertex,
@@ -101,7 +102,7 @@ impl HandFracture {
                 t_hold: d[6].default,
                 phi_heal: d[7].default,
             },
-            switches: [thermal, damping],
+            switches: [thermal, damping, bounded],
             h,
             fields,
             next,
@@ -186,6 +187,7 @@ impl HandFracture {
         let p = self.p.clone();
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let damping = self.switches[1];
+        let bounded = self.switches[2];
         let h = self.h;
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let w = nx + 2 * h;
@@ -271,6 +273,10 @@ impl HandFracture {
                 }
                 if ph < p.phi_heal {
                     new = new.min(ph);
+                }
+                // 0 <= phi <= 1 (chapter 2), with the `bounded` switch
+                if bounded {
+                    new = new.max(0.0).min(1.0);
                 }
                 ophi[c] = new;
             }
@@ -369,11 +375,8 @@ impl Model<f64> for HandFracture {
     }
 }
 
-/// Builds the hand-written model for the switch values (thermal, damping).
+/// Builds the hand-written model for the switch values (thermal, damping, bounded).
 pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
-    Box::new(HandFracture::new(
-        grid,
-        switches.first().copied().unwrap_or(false),
-        switches.get(1).copied().unwrap_or(false),
-    ))
+    let s = |k: usize| switches.get(k).copied().unwrap_or(false);
+    Box::new(HandFracture::new(grid, s(0), s(1), s(2)))
 }

@@ -14,6 +14,8 @@ pub struct BlowUp {
     pub i: usize,
     pub j: usize,
     pub value: f64,
+    /// Every other slot that is not finite either.
+    pub others: Vec<String>,
 }
 
 impl fmt::Display for BlowUp {
@@ -22,29 +24,41 @@ impl fmt::Display for BlowUp {
             f,
             "the simulation blew up: `{}` is {} at point ({}, {}) after step {} (t = {:.6})",
             self.slot, self.value, self.i, self.j, self.step, self.time
-        )
+        )?;
+        if !self.others.is_empty() {
+            write!(f, "; also not finite: {}", self.others.join(", "))?;
+        }
+        Ok(())
     }
 }
 
 impl std::error::Error for BlowUp {}
 
-/// The first non-finite value of any allocated slot.
+/// The first non-finite value of any allocated slot (evolved slots first, where a
+/// blow-up starts), and which other slots are not finite.
 pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Result<(), BlowUp> {
+    let mut found: Option<BlowUp> = None;
     for (k, info) in model.info().slots.iter().enumerate() {
         if let Some(f) = model.slot(k)
             && let Some((i, j, v)) = f.first_non_finite()
         {
-            return Err(BlowUp {
-                step,
-                time,
-                slot: info.name.to_string(),
-                i,
-                j,
-                value: v.as_f64(),
-            });
+            match &mut found {
+                None => {
+                    found = Some(BlowUp {
+                        step,
+                        time,
+                        slot: info.name.to_string(),
+                        i,
+                        j,
+                        value: v.as_f64(),
+                        others: Vec::new(),
+                    })
+                }
+                Some(b) => b.others.push(info.name.to_string()),
+            }
         }
     }
-    Ok(())
+    found.map_or(Ok(()), Err)
 }
 
 /// Runs `steps` steps of size `dt` from time `t0` (`t = t0 + n dt`, computed from

@@ -59,8 +59,8 @@ fn elastic_wave_recompute_schedule_matches_interpreter_bitwise() {
 
 #[test]
 fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
-    for bits in 0..4 {
-        let switches = [bits & 1 != 0, bits & 2 != 0];
+    for bits in 0..8 {
+        let switches = [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0];
         for recompute in [false, true] {
             let grid = Grid::new(18, 16, 0.2, 0.2);
             let mut m = if recompute {

@@ -32,3 +32,4 @@ pub mod scene;
 pub mod suite;
 pub mod svg;
 pub mod tip;
+pub mod window;

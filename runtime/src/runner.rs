@@ -9,6 +9,7 @@ use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::check_finite;
 use crate::tip::{SpeedFit, Tip, find_tip, fit_speed};
+use crate::window::shift_left;
 use ndarray::Array2;
 use serde::Serialize;
 use std::io::Write;
@@ -44,6 +45,8 @@ pub struct Summary {
     pub cell_updates_per_second: f64,
     pub threads: usize,
     pub crack_speed: Option<f64>,
+    /// Columns the moving window moved.
+    pub window_shifts: u64,
     pub speed_fit: Option<SpeedFit>,
     pub final_tip: Option<Tip>,
 }
@@ -156,14 +159,15 @@ pub fn run<T: Real>(
     let mut message = None;
     let mut done = 0u64;
     let tip_spec = spec.output.tip.clone();
-    let observe =
-        |setup: &Setup<T>, n: u64, rec: &mut Recorder| -> Result<Option<Tip>, RunFailure> {
-            let t = n as f64 * dt;
-            let mut tip = None;
-            if let Some(ts) = &tip_spec
-                && let Some(f) = values(setup, &ts.field, t)
-            {
-                tip = find_tip(f.view(), ts.level, ts.behind);
+    let mut shifts = 0u64;
+    // Tips are reported in material coordinates: window x plus the columns shifted.
+    let observe = |setup: &Setup<T>, n: u64, shifts: u64, rec: &mut Recorder| -> Result<Option<Tip>, RunFailure> {
+        let t = n as f64 * dt;
+        let mut tip = None;
+        if let Some(ts) = &tip_spec
+            && let Some(f) = values(setup, &ts.field, t)
+        {
+            tip = find_tip(f.view(), ts.level, ts.behind).map(|p| Tip { x: p.x + shifts as f64, ..p });
                 if let Some(p) = tip {
                     rec.push(t, p)
                         .map_err(|e| io_fail("the tip record", &rec.out.join("tip.csv"), e))?;
@@ -198,13 +202,25 @@ pub fn run<T: Real>(
             }
             Ok(tip)
         };
-    observe(&setup, 0, &mut rec)?;
+    let schedule = scene.schedule(info);
+    let window = spec.window.clone();
+    observe(&setup, 0, 0, &mut rec)?;
     for n in 0..steps {
+        let t = n as f64 * dt;
+        for s in &schedule {
+            setup.model.set_param(s.param, s.value.eval(&[t]));
+        }
         let t0 = Instant::now();
         setup.boundaries.apply(&mut *setup.model);
-        setup.model.step(n as f64 * dt, dt);
+        setup.model.step(t, dt);
         step_seconds += t0.elapsed().as_secs_f64();
         done = n + 1;
+        if let Some(w) = &window
+            && done % w.every == 0
+        {
+            shift_left(&mut *setup.model);
+            shifts += 1;
+        }
         let check = done % spec.time.check_every.max(1) == 0 || done == steps;
         if check || done % every == 0 {
             // Outputs and checks see filled halos.
@@ -220,7 +236,7 @@ pub fn run<T: Real>(
             break;
         }
         if done % every == 0 || snap_steps.iter().any(|s| s.0 == done) {
-            let tip = observe(&setup, done, &mut rec)?;
+            let tip = observe(&setup, done, shifts, &mut rec)?;
             if let Some(b) = &bar {
                 b.set_position(done);
                 if let Some(p) = tip {
@@ -240,7 +256,9 @@ pub fn run<T: Real>(
     }
     let wall = started.elapsed().as_secs_f64();
     let track: Vec<(f64, f64)> = rec.track.iter().map(|(t, p)| (*t, p.x)).collect();
-    let fit = fit_speed(&track, grid.dx, grid.nx as f64, 10.0);
+    // A moving window has no far edge to stop short of.
+    let x_max = if window.is_some() { f64::INFINITY } else { grid.nx as f64 };
+    let fit = fit_speed(&track, grid.dx, x_max, 10.0);
     let summary = Summary {
         scene: scene.file.name.clone(),
         model: info.name.to_string(),
@@ -273,6 +291,7 @@ pub fn run<T: Real>(
         },
         threads: rayon::current_num_threads(),
         crack_speed: fit.map(|f| f.speed),
+        window_shifts: shifts,
         speed_fit: fit,
         final_tip: rec.track.last().map(|p| p.1),
     };

@@ -47,6 +47,29 @@ pub struct SceneSpec {
     pub output: OutputSpec,
     #[serde(default)]
     pub stop: StopSpec,
+    /// Parameters that change with time: `gamma = "400 + 100 min(t, 2000) / 2000"`,
+    /// expressions of `t` and the constants, evaluated before every step.
+    #[serde(default)]
+    pub schedule: BTreeMap<Spanned<String>, Spanned<String>>,
+    /// A window that follows the material: every `every` steps the evolved fields
+    /// move one column left.
+    #[serde(default)]
+    pub window: Option<WindowSpec>,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct WindowSpec {
+    /// Steps between shifts.
+    pub every: u64,
+    /// How the new right-hand column is filled: `copy` (of the column next to it)
+    /// or `initial` (the initial condition, which must then not depend on `i`).
+    #[serde(default = "default_fill")]
+    pub fill: String,
+}
+
+fn default_fill() -> String {
+    "copy".to_string()
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -388,6 +411,25 @@ impl Scene {
         if !(s.output.every > 0.0) {
             errors.push(self.whole("output.every must be positive", "[output]"));
         }
+        let constants = self.constants();
+        for (name, text) in &s.schedule {
+            if info.param_index(name.get_ref()).is_none() {
+                errors.push(unknown(name, "parameter", info.params.iter().map(|p| p.name)));
+            }
+            if let Err(mut d) = PointExpr::parse(text.get_ref(), &["t"], &constants) {
+                let at = string_start(&self.file.text, span_of(text));
+                d.span = Span::new(d.span.start + at, d.span.end + at);
+                errors.push(d);
+            }
+        }
+        if let Some(w) = &s.window {
+            if w.every == 0 {
+                errors.push(self.whole("window.every must be at least one step", "[window]"));
+            }
+            if w.fill != "copy" {
+                errors.push(self.whole(&format!("window.fill is `copy`, not `{}`", w.fill), "[window]"));
+            }
+        }
         if errors.is_empty() {
             Ok(switches)
         } else {
@@ -552,6 +594,29 @@ impl Scene {
             boundaries,
             switches,
         })
+    }
+}
+
+/// A parameter that follows an expression of time.
+pub struct Scheduled {
+    pub param: usize,
+    pub value: PointExpr,
+}
+
+impl Scene {
+    /// The scheduled parameters (checked by [`Scene::check`]).
+    pub fn schedule(&self, info: &ModelInfo) -> Vec<Scheduled> {
+        let constants = self.constants();
+        self.spec
+            .schedule
+            .iter()
+            .filter_map(|(name, text)| {
+                Some(Scheduled {
+                    param: info.param_index(name.get_ref())?,
+                    value: PointExpr::parse(text.get_ref(), &["t"], &constants).ok()?,
+                })
+            })
+            .collect()
     }
 }
 

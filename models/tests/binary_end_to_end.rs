@@ -15,7 +15,11 @@ fn short_scene(dir: &std::path::Path) -> PathBuf {
             "snapshots = [1, 50, 100, 150, 200, 250, 300]",
             "snapshots = [1, 14]",
         )
-        .replace("tip_x_beyond = 790", "tip_x_beyond = 150");
+        .replace("tip_x_beyond = 790", "tip_x_beyond = 150")
+        .replace(
+            "png = [\"phi\"]",
+            "png = [\"phi\"]\nvtk = [\"phi\", \"u.x\", \"E_el\"]",
+        );
     let path = dir.join("short.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -92,6 +96,15 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
                 .contains("(80, 160)")
         );
         assert_eq!(npy.len() - 10 - hlen, 80 * 160 * 8);
+        // ParaView file: vertex data on 161 x 81 points, cell data on 160 x 80 cells
+        let vti = std::fs::read_to_string(out.join(format!("fields_t{t}.vti"))).unwrap();
+        assert!(vti.contains(r#"WholeExtent="0 160 0 80 0 0""#));
+        for name in ["phi", "u.x", "E_el"] {
+            assert!(
+                vti.contains(&format!(r#"Name="{name}""#)),
+                "no {name} in the .vti file"
+            );
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -103,6 +103,63 @@ pub fn read_npy(path: &Path) -> io::Result<ndarray::Array2<f64>> {
     ndarray::Array2::from_shape_vec((rows, cols), values).map_err(|_| bad("bad shape"))
 }
 
+/// One array for a `.vti` file: vertex data (`(ny + 1) x (nx + 1)`, the boundary
+/// vertices included) or cell data (`ny x nx`), indexed `[j, i]`.
+pub struct VtkArray<'a> {
+    pub name: &'a str,
+    pub on_vertices: bool,
+    pub values: ArrayView2<'a, f64>,
+}
+
+/// Writes a VTK XML ImageData file (ParaView reads it): points are the grid
+/// vertices at spacing `(dx, dy)`, vertex fields are point data, cell fields cell
+/// data. ASCII, so it is plain to inspect.
+pub fn write_vti(
+    path: &Path,
+    nx: usize,
+    ny: usize,
+    dx: f64,
+    dy: f64,
+    arrays: &[VtkArray<'_>],
+) -> io::Result<()> {
+    let mut out = io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, r#"<?xml version="1.0"?>"#)?;
+    writeln!(
+        out,
+        r#"<VTKFile type="ImageData" version="0.1" byte_order="LittleEndian">"#
+    )?;
+    writeln!(
+        out,
+        r#"<ImageData WholeExtent="0 {nx} 0 {ny} 0 0" Origin="0 0 0" Spacing="{dx} {dy} 1">"#
+    )?;
+    writeln!(out, r#"<Piece Extent="0 {nx} 0 {ny} 0 0">"#)?;
+    for (tag, vertices) in [("PointData", true), ("CellData", false)] {
+        writeln!(out, "<{tag}>")?;
+        for a in arrays.iter().filter(|a| a.on_vertices == vertices) {
+            let want = if vertices { (ny + 1, nx + 1) } else { (ny, nx) };
+            if a.values.dim() != want {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    format!("{}: shape {:?}, expected {want:?}", a.name, a.values.dim()),
+                ));
+            }
+            writeln!(
+                out,
+                r#"<DataArray type="Float64" Name="{}" format="ascii">"#,
+                a.name
+            )?;
+            for row in a.values.rows() {
+                let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+                writeln!(out, "{}", line.join(" "))?;
+            }
+            writeln!(out, "</DataArray>")?;
+        }
+        writeln!(out, "</{tag}>")?;
+    }
+    writeln!(out, "</Piece>\n</ImageData>\n</VTKFile>")?;
+    out.flush()
+}
+
 /// Writes rows of numbers under a header line.
 pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> io::Result<()> {
     let mut out = io::BufWriter::new(std::fs::File::create(path)?);
@@ -138,6 +195,53 @@ mod tests {
             11.0
         );
         assert_eq!(read_npy(&p).unwrap(), a);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn vti_holds_point_and_cell_data_of_the_right_sizes() {
+        let dir = std::env::temp_dir().join(format!("stagger-vti-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.vti");
+        let cells = ndarray::Array2::from_elem((2, 3), 0.5);
+        let verts = ndarray::Array2::from_elem((3, 4), 1.5);
+        let arrays = [
+            VtkArray {
+                name: "phi",
+                on_vertices: false,
+                values: cells.view(),
+            },
+            VtkArray {
+                name: "u.x",
+                on_vertices: true,
+                values: verts.view(),
+            },
+        ];
+        write_vti(&p, 3, 2, 0.2, 0.2, &arrays).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.contains(r#"WholeExtent="0 3 0 2 0 0""#));
+        let point = text
+            .split("<PointData>")
+            .nth(1)
+            .unwrap()
+            .split("</PointData>")
+            .next()
+            .unwrap();
+        assert_eq!(point.matches("1.5").count(), 12);
+        let cell = text
+            .split("<CellData>")
+            .nth(1)
+            .unwrap()
+            .split("</CellData>")
+            .next()
+            .unwrap();
+        assert_eq!(cell.matches("0.5").count(), 6);
+        let wrong = [VtkArray {
+            name: "bad",
+            on_vertices: true,
+            values: cells.view(),
+        }];
+        assert!(write_vti(&p, 3, 2, 0.2, 0.2, &wrong).is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -4,7 +4,7 @@
 //! that blows up or is stopped still leaves its tip record and snapshots; the
 //! summary says how it ended.
 
-use crate::output::{write_npy, write_png};
+use crate::output::{VtkArray, write_npy, write_png, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::check_finite;
@@ -118,6 +118,24 @@ fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f64>> 
     Some(m.derived(k, t).mapv(|v| v.as_f64()))
 }
 
+/// A slot or derived quantity for VTK: vertex fields on every vertex (the boundary
+/// ones at `nx`, `ny` come from the halo), everything else as cell data.
+fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(bool, Array2<f64>)> {
+    let m = &*setup.model;
+    if let Some(f) = m.field(name)
+        && f.location() == crate::grid::Location::Vertex
+    {
+        let (nx, ny) = (f.nx() as isize, f.ny() as isize);
+        let h = f.halo() as isize;
+        let a = Array2::from_shape_fn(((ny + 1) as usize, (nx + 1) as usize), |(j, i)| {
+            let (i, j) = ((i as isize).min(nx - 1 + h), (j as isize).min(ny - 1 + h));
+            f.get(i, j).as_f64()
+        });
+        return Some((true, a));
+    }
+    values(setup, name, t).map(|a| (false, a))
+}
+
 pub fn run<T: Real>(
     scene: &Scene,
     mut setup: Setup<T>,
@@ -161,47 +179,73 @@ pub fn run<T: Real>(
     let tip_spec = spec.output.tip.clone();
     let mut shifts = 0u64;
     // Tips are reported in material coordinates: window x plus the columns shifted.
-    let observe = |setup: &Setup<T>, n: u64, shifts: u64, rec: &mut Recorder| -> Result<Option<Tip>, RunFailure> {
+    let observe = |setup: &Setup<T>,
+                   n: u64,
+                   shifts: u64,
+                   rec: &mut Recorder|
+     -> Result<Option<Tip>, RunFailure> {
         let t = n as f64 * dt;
         let mut tip = None;
         if let Some(ts) = &tip_spec
             && let Some(f) = values(setup, &ts.field, t)
         {
-            tip = find_tip(f.view(), ts.level, ts.behind).map(|p| Tip { x: p.x + shifts as f64, ..p });
-                if let Some(p) = tip {
-                    rec.push(t, p)
-                        .map_err(|e| io_fail("the tip record", &rec.out.join("tip.csv"), e))?;
-                }
+            tip = find_tip(f.view(), ts.level, ts.behind).map(|p| Tip {
+                x: p.x + shifts as f64,
+                ..p
+            });
+            if let Some(p) = tip {
+                rec.push(t, p)
+                    .map_err(|e| io_fail("the tip record", &rec.out.join("tip.csv"), e))?;
             }
-            for &(s, ts) in &snap_steps {
-                if s == n {
-                    for name in &spec.output.png {
-                        if let Some(a) = values(setup, name, t) {
-                            let (lo, hi) = if name == "phi" {
-                                (0.0, 1.0)
-                            } else {
-                                a.iter()
-                                    .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)))
-                            };
-                            let p = rec
-                                .out
-                                .join(format!("{}_t{}.png", name.replace('.', "_"), ts));
-                            write_png(&p, a.view(), lo, hi, 1)
-                                .map_err(|e| io_fail("a picture", &p, e))?;
-                        }
-                    }
-                    for name in &spec.output.npy {
-                        if let Some(a) = values(setup, name, t) {
-                            let p = rec
-                                .out
-                                .join(format!("{}_t{}.npy", name.replace('.', "_"), ts));
-                            write_npy(&p, a.view()).map_err(|e| io_fail("an array", &p, e))?;
-                        }
+        }
+        for &(s, ts) in &snap_steps {
+            if s == n {
+                for name in &spec.output.png {
+                    if let Some(a) = values(setup, name, t) {
+                        let (lo, hi) = if name == "phi" {
+                            (0.0, 1.0)
+                        } else {
+                            a.iter()
+                                .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)))
+                        };
+                        let p = rec
+                            .out
+                            .join(format!("{}_t{}.png", name.replace('.', "_"), ts));
+                        write_png(&p, a.view(), lo, hi, 1)
+                            .map_err(|e| io_fail("a picture", &p, e))?;
                     }
                 }
+                if !spec.output.vtk.is_empty() {
+                    let mut owned = Vec::new();
+                    for name in &spec.output.vtk {
+                        if let Some((on_vertices, a)) = vtk_values(setup, name, t) {
+                            owned.push((name.clone(), on_vertices, a));
+                        }
+                    }
+                    let arrays: Vec<_> = owned
+                        .iter()
+                        .map(|(n, v, a)| VtkArray {
+                            name: n,
+                            on_vertices: *v,
+                            values: a.view(),
+                        })
+                        .collect();
+                    let p = rec.out.join(format!("fields_t{ts}.vti"));
+                    write_vti(&p, grid.nx, grid.ny, grid.dx, grid.dy, &arrays)
+                        .map_err(|e| io_fail("a VTK file", &p, e))?;
+                }
+                for name in &spec.output.npy {
+                    if let Some(a) = values(setup, name, t) {
+                        let p = rec
+                            .out
+                            .join(format!("{}_t{}.npy", name.replace('.', "_"), ts));
+                        write_npy(&p, a.view()).map_err(|e| io_fail("an array", &p, e))?;
+                    }
+                }
             }
-            Ok(tip)
-        };
+        }
+        Ok(tip)
+    };
     let schedule = scene.schedule(info);
     let window = spec.window.clone();
     observe(&setup, 0, 0, &mut rec)?;
@@ -257,7 +301,11 @@ pub fn run<T: Real>(
     let wall = started.elapsed().as_secs_f64();
     let track: Vec<(f64, f64)> = rec.track.iter().map(|(t, p)| (*t, p.x)).collect();
     // A moving window has no far edge to stop short of.
-    let x_max = if window.is_some() { f64::INFINITY } else { grid.nx as f64 };
+    let x_max = if window.is_some() {
+        f64::INFINITY
+    } else {
+        grid.nx as f64
+    };
     let fit = fit_speed(&track, grid.dx, x_max, 10.0);
     let summary = Summary {
         scene: scene.file.name.clone(),

@@ -127,6 +127,9 @@ pub struct OutputSpec {
     /// Slots drawn as PNG at the snapshot times.
     #[serde(default)]
     pub png: Vec<String>,
+    /// Slots written together as one VTK `.vti` file (ParaView) per snapshot time.
+    #[serde(default)]
+    pub vtk: Vec<String>,
     /// Crack-tip tracking on a field crossing a level.
     #[serde(default)]
     pub tip: Option<TipSpec>,
@@ -139,6 +142,7 @@ impl Default for OutputSpec {
             snapshots: Vec::new(),
             npy: Vec::new(),
             png: Vec::new(),
+            vtk: Vec::new(),
             tip: None,
         }
     }
@@ -389,7 +393,13 @@ impl Scene {
                 }
             }
         }
-        for name in s.output.npy.iter().chain(&s.output.png) {
+        for name in s
+            .output
+            .npy
+            .iter()
+            .chain(&s.output.png)
+            .chain(&s.output.vtk)
+        {
             if info.slot_index(name).is_none() && !info.derived.iter().any(|d| d.name == name) {
                 errors.push(self.whole(
                     &format!(
@@ -414,7 +424,11 @@ impl Scene {
         let constants = self.constants();
         for (name, text) in &s.schedule {
             if info.param_index(name.get_ref()).is_none() {
-                errors.push(unknown(name, "parameter", info.params.iter().map(|p| p.name)));
+                errors.push(unknown(
+                    name,
+                    "parameter",
+                    info.params.iter().map(|p| p.name),
+                ));
             }
             if let Err(mut d) = PointExpr::parse(text.get_ref(), &["t"], &constants) {
                 let at = string_start(&self.file.text, span_of(text));
@@ -427,7 +441,10 @@ impl Scene {
                 errors.push(self.whole("window.every must be at least one step", "[window]"));
             }
             if w.fill != "copy" {
-                errors.push(self.whole(&format!("window.fill is `copy`, not `{}`", w.fill), "[window]"));
+                errors.push(self.whole(
+                    &format!("window.fill is `copy`, not `{}`", w.fill),
+                    "[window]",
+                ));
             }
         }
         if errors.is_empty() {

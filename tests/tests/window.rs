@@ -18,9 +18,22 @@ fn a_shift_moves_state_one_column_and_keeps_inputs() {
     let after = m.field("phi").unwrap();
     for j in 0..7 {
         for i in 0..11 {
-            assert_eq!(after.get(i, j), phi.get(i + 1, j), "phi({i},{j}) is not the old phi({},{j})", i + 1);
+            assert_eq!(
+                after.get(i, j),
+                phi.get(i + 1, j),
+                "phi({i},{j}) is not the old phi({},{j})",
+                i + 1
+            );
         }
-        assert_eq!(after.get(11, j), after.get(10, j), "the entering column copies its neighbour");
+        assert_eq!(
+            after.get(11, j),
+            after.get(10, j),
+            "the entering column copies its neighbour"
+        );
     }
-    assert_eq!(m.field("q").unwrap().interior(), q.interior(), "inputs stay with the window");
+    assert_eq!(
+        m.field("q").unwrap().interior(),
+        q.interior(),
+        "inputs stay with the window"
+    );
 }

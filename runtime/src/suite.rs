@@ -11,9 +11,11 @@
 //! shape = "straight"                 # reported shape: straight or branched
 //! ```
 //!
-//! The measured shape: `straight` if the tip stays within 2 cells of its starting
-//! row and no branch is seen; `branched` if two or more branches trail the tip in
-//! at least a tenth of the samples after it started moving; `other` otherwise.
+//! The measured shape, judged while the tip is more than 50 cells from the far edge
+//! (closer, the edge bends it): `straight` if the tip stays within 2 cells of its
+//! starting row and no branch is seen; `branched` if two or more branches trail the
+//! tip in at least a tenth of the samples after it started moving; `other`
+//! otherwise.
 
 use crate::output::{read_npy, write_png};
 use crate::svg::{Plot, Series};
@@ -56,6 +58,10 @@ pub struct Measured {
     pub status: String,
     pub wall_seconds: f64,
     pub cell_updates_per_second: f64,
+    /// Grid width, and whether a moving window ran (then there is no far edge).
+    pub nx: f64,
+    pub dx: f64,
+    pub window: bool,
 }
 
 pub fn read_case(dir: &Path) -> Result<Measured, String> {
@@ -80,11 +86,21 @@ pub fn read_case(dir: &Path) -> Result<Measured, String> {
         status: summary["status"].as_str().unwrap_or("?").to_string(),
         wall_seconds: summary["wall_seconds"].as_f64().unwrap_or(0.0),
         cell_updates_per_second: summary["cell_updates_per_second"].as_f64().unwrap_or(0.0),
+        nx: summary["nx"].as_f64().unwrap_or(f64::INFINITY),
+        // Older summaries lack dx; the chapter-3 and -4 grids have 0.2.
+        dx: summary["dx"].as_f64().unwrap_or(0.2),
+        window: summary["window_shifts"].as_u64().unwrap_or(0) > 0,
     })
 }
 
-/// `straight`, `branched` or `other`, by the rule in the module documentation.
-pub fn shape(track: &[(f64, f64, f64, usize)]) -> &'static str {
+/// `straight`, `branched` or `other`, by the rule in the module documentation;
+/// `x_edge` is the far edge (infinite for a moving window).
+pub fn shape(track: &[(f64, f64, f64, usize)], x_edge: f64) -> &'static str {
+    let track: Vec<_> = track
+        .iter()
+        .copied()
+        .filter(|p| p.1 < x_edge - 50.0)
+        .collect();
     let Some(first) = track.first() else {
         return "other";
     };
@@ -118,7 +134,8 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     let mut series = Vec::new();
     let mut pictures = String::new();
-    for case in &suite.cases {
+    let mut max_x: f64 = 0.0;
+    for (case_index, case) in suite.cases.iter().enumerate() {
         let dir = out.join(case_dir(case));
         let m = match read_case(&dir) {
             Ok(m) => m,
@@ -137,7 +154,8 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
             (Some(a), Some(b)) => format!("{:+.1}%", 100.0 * (a - b) / b),
             _ => String::new(),
         };
-        let measured_shape = shape(&m.track);
+        let measured_shape = shape(&m.track, if m.window { f64::INFINITY } else { m.nx });
+        max_x = max_x.max(m.track.iter().map(|p| p.1).fold(0.0, f64::max));
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {}, {:.0} s, {:.2e} cell-updates/s |",
@@ -155,7 +173,29 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
             label: case.label.clone(),
             points: m.track.iter().map(|p| (p.0, p.1)).collect(),
             dashed: false,
+            colour: case_index,
         });
+        // The reported speed as a line from where the measured crack starts moving.
+        if let (Some(v), Some(start)) = (
+            case.speed,
+            m.track.iter().find(|p| p.1 > m.track[0].1 + 5.0),
+        ) {
+            let slope = v / m.dx;
+            let t_end = m
+                .track
+                .last()
+                .map_or(start.0, |p| p.0)
+                .max(start.0 + (m.nx.min(1e6) - start.1) / slope);
+            series.push(Series {
+                label: format!("{}: reported {v}", case.label),
+                points: vec![
+                    (start.0, start.1),
+                    (t_end, start.1 + slope * (t_end - start.0)),
+                ],
+                dashed: true,
+                colour: case_index,
+            });
+        }
         let mut row = Vec::new();
         for &t in &suite.pictures {
             let npy = dir.join(format!("phi_t{t}.npy"));
@@ -182,13 +222,14 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
             );
         }
     }
+    let y_range = series_x_range(&series).map(|r| (r.0, r.1.min(max_x)));
     let plot = Plot {
         title: format!("{}: tip position", suite.title),
         x_label: "t".into(),
         y_label: "x of the crack tip (grid units)".into(),
         series,
         x_range: None,
-        y_range: None,
+        y_range,
         width: 640.0,
         height: 400.0,
     };
@@ -197,6 +238,13 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
     let _ = writeln!(md, "\n![tip x against t](tip_x.svg)\n{pictures}");
     std::fs::write(results.join("table.md"), &md).map_err(|e| format!("table.md: {e}"))?;
     Ok(md)
+}
+
+/// The range of the tip positions over all series.
+fn series_x_range(series: &[Series]) -> Option<(f64, f64)> {
+    let ys = series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+    let (lo, hi) = ys.fold((f64::MAX, f64::MIN), |(l, h), y| (l.min(y), h.max(y)));
+    (lo <= hi).then_some((lo, hi))
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -233,7 +281,7 @@ mod tests {
         let straight: Vec<_> = (0..50)
             .map(|k| (k as f64, 100.0 + k as f64, 197.5 + 0.01 * k as f64, 1))
             .collect();
-        assert_eq!(shape(&straight), "straight");
+        assert_eq!(shape(&straight, 800.0), "straight");
         let forked: Vec<_> = (0..50)
             .map(|k| {
                 (
@@ -244,10 +292,22 @@ mod tests {
                 )
             })
             .collect();
-        assert_eq!(shape(&forked), "branched");
+        assert_eq!(shape(&forked, 800.0), "branched");
         let wandering: Vec<_> = (0..50)
             .map(|k| (k as f64, 100.0 + k as f64, 197.5 + 0.2 * k as f64, 1))
             .collect();
-        assert_eq!(shape(&wandering), "other");
+        assert_eq!(shape(&wandering, 800.0), "other");
+        // near the far edge the tip may bend: not counted
+        let bent: Vec<_> = (0..50)
+            .map(|k| {
+                (
+                    k as f64,
+                    700.0 + 2.0 * k as f64,
+                    197.5 + if k > 30 { 5.0 } else { 0.0 },
+                    1,
+                )
+            })
+            .collect();
+        assert_eq!(shape(&bent, 800.0), "straight");
     }
 }

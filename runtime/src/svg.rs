@@ -8,6 +8,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Dashed, for reference lines.
     pub dashed: bool,
+    /// Index into the palette: a reference line takes its case's colour.
+    pub colour: usize,
 }
 
 pub struct Plot {
@@ -148,7 +150,7 @@ impl Plot {
             ay0 - ay1
         );
         for (k, ser) in self.series.iter().enumerate() {
-            let c = COLOURS[k % COLOURS.len()];
+            let c = COLOURS[ser.colour % COLOURS.len()];
             let pts: Vec<String> = ser
                 .points
                 .iter()
@@ -206,6 +208,7 @@ mod tests {
                 label: "a <b>".into(),
                 points: vec![(0.0, 0.0), (10.0, 5.0)],
                 dashed: false,
+                colour: 0,
             }],
             x_range: None,
             y_range: None,

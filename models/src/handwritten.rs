@@ -30,6 +30,7 @@ pub struct Params {
     pub c_broken: f64,
     pub t_hold: f64,
     pub phi_heal: f64,
+    pub gamma: f64,
 }
 
 pub struct HandFracture {
@@ -101,6 +102,7 @@ impl HandFracture {
                 c_broken: d[5].default,
                 t_hold: d[6].default,
                 phi_heal: d[7].default,
+                gamma: d[8].default,
             },
             switches: [thermal, damping, bounded],
             h,
@@ -117,7 +119,7 @@ impl HandFracture {
     /// Pass 1: strains, stresses, g and energy on every cell with a full set of
     /// corner vertices (array rows and columns `0 .. n + 2h - 1`).
     fn cells(&mut self) {
-        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha);
+        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha * self.p.gamma);
         let k = lambda + mu;
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let thermal = self.switches[0];
@@ -300,7 +302,7 @@ impl Model<f64> for HandFracture {
     fn params(&self) -> Vec<f64> {
         let p = &self.p;
         vec![
-            p.lambda, p.mu, p.alpha, p.ec, p.d, p.c_broken, p.t_hold, p.phi_heal,
+            p.lambda, p.mu, p.alpha, p.ec, p.d, p.c_broken, p.t_hold, p.phi_heal, p.gamma,
         ]
     }
     fn set_param(&mut self, index: usize, value: f64) {
@@ -314,6 +316,7 @@ impl Model<f64> for HandFracture {
             5 => &mut p.c_broken,
             6 => &mut p.t_hold,
             7 => &mut p.phi_heal,
+            8 => &mut p.gamma,
             _ => return,
         };
         *slot = value;
@@ -330,7 +333,7 @@ impl Model<f64> for HandFracture {
     }
     fn derived(&self, index: usize, _t: f64) -> Array2<f64> {
         let name = info().derived[index].name;
-        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha);
+        let (lambda, mu, alpha) = (self.p.lambda, self.p.mu, self.p.alpha * self.p.gamma);
         let k = lambda + mu;
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let h = self.h;

@@ -108,3 +108,55 @@ fn generated_kernel_matches_the_hand_written_one() {
         assert!(diff < 1e-10, "derived {} differs by {diff:e}", d.name);
     }
 }
+
+/// The thermal path too: a heated right half (the profile of eq. 4.1.2, smooth
+/// variant) scaled by gamma, with damping in broken material, from the same start.
+#[test]
+fn generated_kernel_matches_the_hand_written_one_under_thermal_load_and_damping() {
+    let text = SCENE
+        .replace("nx = 800", "nx = 120")
+        .replace("ny = 400", "ny = 60")
+        .replace("eta = 20", "eta = 2")
+        .replace("t_hold = 5.0", "t_hold = 0.5\ngamma = 30\nc_broken = 0.2")
+        .replace(
+            "bounded = true",
+            "bounded = true\nthermal = true\ndamping = true",
+        )
+        .replace(
+            "[initial]",
+            "[initial]\ndT = \"0.01 - 0.01 tanh((nx/2 - i)/12)\"\nf = \"0.01 ((j - ny/2)/ny)^2\"",
+        );
+    let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
+    let mut generated = scene
+        .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
+        .unwrap();
+    let mut hand = scene
+        .setup::<f64>(&fracture::INFO, handwritten::build)
+        .unwrap();
+    assert_eq!(generated.switches, vec![true, true, true]);
+    let dt = *scene.spec.time.dt.get_ref();
+    for n in 0..2000 {
+        for s in [&mut generated, &mut hand] {
+            s.boundaries.apply(&mut *s.model);
+            s.model.step(n as f64 * dt, dt);
+        }
+    }
+    for name in ["u.x", "u.y", "v.x", "v.y", "phi"] {
+        let a = generated.model.field(name).unwrap().interior();
+        let b = hand.model.field(name).unwrap().interior();
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let d = a
+            .iter()
+            .zip(b.iter())
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / scale;
+        eprintln!("{name}: {d:.1e}");
+        assert!(
+            d.is_finite() && d < 1e-10,
+            "{name} differs by {d:e} (relative)"
+        );
+    }
+    // The load did something: the heated side moved.
+    let ux = generated.model.field("u.x").unwrap().interior();
+    assert!(ux.iter().any(|v| v.abs() > 1e-3));
+}

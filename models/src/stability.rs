@@ -8,23 +8,21 @@
 //! - Phase-field diffusion with the nine-point Laplacian: its most negative
 //!   eigenvalue is `-16 / (3 dx^2)`, so forward Euler needs `dt <= 3 dx^2 / (8 D)`.
 //! - The reaction term `-V'(phi) - mu/2 g'(phi) (E - Ec)` has slope at most
-//!   `1/2 + 6 mu |E - Ec|` in phi (`V'' <= 1/2`, `|g''| <= 12`): forward Euler
-//!   needs `dt <= 2 / slope`; this depends on the energy the run reaches.
+//!   `1/2 + 6 mu |E - Ec|` in phi (`V'' <= 1/2`, `|g''| <= 12`). Diffusion and
+//!   reaction act in the same forward-Euler update, so together they need
+//!   `dt <= 2 / (16 D / (3 dx^2) + slope)`; the slope depends on the energy the run
+//!   reaches, so this part is quoted, not enforced (a run past it is caught as a
+//!   blow-up, or held in [0, 1] by `bounded`).
 
 use stagger_runtime::scene::Scene;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Limits {
     pub elastic: f64,
+    /// Diffusion alone.
     pub diffusion: f64,
-    /// For the energy given to [`limits`].
-    pub reaction: f64,
-}
-
-impl Limits {
-    pub fn min(&self) -> f64 {
-        self.elastic.min(self.diffusion).min(self.reaction)
-    }
+    /// Diffusion and the reaction term together, at the energy given to [`limits`].
+    pub phase_field: f64,
 }
 
 /// The limits for these parameters and spacing, with `energy` the largest elastic
@@ -33,14 +31,15 @@ pub fn limits(lambda: f64, mu: f64, d: f64, ec: f64, dx: f64, dy: f64, energy: f
     let h = dx.min(dy);
     let cp = (lambda + 2.0 * mu).sqrt();
     let slope = 0.5 + 6.0 * mu * (energy - ec).abs().max(ec);
+    let diffusive = 16.0 * d / (3.0 * h * h);
     Limits {
         elastic: h / cp,
         diffusion: if d > 0.0 {
-            3.0 * h * h / (8.0 * d)
+            2.0 / diffusive
         } else {
             f64::INFINITY
         },
-        reaction: 2.0 / slope,
+        phase_field: 2.0 / (diffusive + slope),
     }
 }
 
@@ -74,22 +73,25 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
     let l = limits(lambda, mu, d, ec, g.dx, g.dy, ec);
     let (line, col) = scene.file.line_col(scene.spec.time.dt.span().start);
     let at = format!("{}:{line}:{col}", scene.file.name);
-    if dt > l.elastic {
+    // Written so that a limit that is NaN (a negative modulus) refuses too.
+    if !(dt <= l.elastic) {
         return Err(format!(
             "{at}: time step {dt} is past the stability limit {:.4} of the elastic waves (dx / c_p, c_p = sqrt(lambda + 2 mu) = {:.4})",
             l.elastic,
             (lambda + 2.0 * mu).sqrt()
         ));
     }
-    if dt > l.diffusion {
+    if !(dt <= l.diffusion) {
         return Err(format!(
             "{at}: time step {dt} is past the stability limit {:.4} of phase-field diffusion (3 dx^2 / (8 D))",
             l.diffusion
         ));
     }
-    let e_max = (2.0 / dt - 0.5) / (6.0 * mu) + ec;
+    let e_max =
+        ((2.0 / dt - 16.0 * d / (3.0 * g.dx.min(g.dy).powi(2)) - 0.5) / (6.0 * mu) + ec).max(0.0);
     Ok(vec![format!(
-        "stability: dt = {dt} against limits {:.4} (elastic), {:.4} (diffusion); the reaction term stays stable while the elastic energy is below {e_max:.1}",
+        "stability: dt = {dt} against limits {:.4} (elastic), {:.4} (diffusion); with the reaction term the \
+         phase field stays stable while the elastic energy density is below {e_max:.1}",
         l.elastic, l.diffusion
     )])
 }

@@ -202,6 +202,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
         }
         Command::Check { scene } => match load(models, &scene) {
             Ok((s, entry)) => {
+                if let Err(e) = s.check(entry.info) {
+                    eprint!("{e}");
+                    return 1;
+                }
                 let notes = match check(entry, &s, false) {
                     Ok(n) => n,
                     Err(e) => {
@@ -362,6 +366,11 @@ fn run_scene(
             return 2;
         }
         scene.set_param(name, *value);
+    }
+    // The scene's own checks first: a model's stability check needs a sane grid.
+    if let Err(e) = scene.check(entry.info) {
+        eprint!("{e}");
+        return 1;
     }
     match check(entry, &scene, force) {
         Ok(notes) => {

@@ -75,8 +75,10 @@ pub fn read_npy(path: &Path) -> io::Result<ndarray::Array2<f64>> {
         return Err(bad("not a .npy file"));
     }
     let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header =
-        std::str::from_utf8(&bytes[10..10 + hlen]).map_err(|_| bad("header is not text"))?;
+    let header = bytes
+        .get(10..10 + hlen)
+        .ok_or_else(|| bad("truncated header"))?;
+    let header = std::str::from_utf8(header).map_err(|_| bad("header is not text"))?;
     if !header.contains("'<f8'") || header.contains("'fortran_order': True") {
         return Err(bad("expected little-endian f64 in C order"));
     }
@@ -93,7 +95,7 @@ pub fn read_npy(path: &Path) -> io::Result<ndarray::Array2<f64>> {
         return Err(bad("expected two dimensions"));
     };
     let data = &bytes[10 + hlen..];
-    if data.len() != rows * cols * 8 {
+    if rows.checked_mul(cols).and_then(|n| n.checked_mul(8)) != Some(data.len()) {
         return Err(bad("data length does not match the shape"));
     }
     let values: Vec<f64> = data

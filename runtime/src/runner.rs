@@ -42,7 +42,7 @@ pub struct Summary {
     pub status: String,
     pub message: Option<String>,
     pub wall_seconds: f64,
-    /// Seconds spent in the step kernels alone.
+    /// Seconds spent stepping: the boundary fill and the step kernel.
     pub step_seconds: f64,
     pub cell_updates_per_second: f64,
     pub threads: usize,
@@ -110,6 +110,25 @@ fn io_fail(what: &str, path: &Path, e: std::io::Error) -> RunFailure {
     }
 }
 
+/// Removes what an earlier run in the same folder wrote (its tip record, summary
+/// and snapshots), so that nothing in the folder is older than this run. Other
+/// files are left alone.
+fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let snapshot =
+            name.contains("_t") && [".png", ".npy", ".vti"].iter().any(|e| name.ends_with(e));
+        if name == "tip.csv" || name == "summary.json" || snapshot {
+            std::fs::remove_file(&path)?;
+        }
+    }
+    Ok(())
+}
+
 /// Values of a slot or derived quantity on the interior, as `f64`, indexed `[j, i]`.
 fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f64>> {
     let m = &*setup.model;
@@ -156,6 +175,7 @@ pub fn run<T: Real>(
         .map(|&t| ((t / dt).round() as u64, t))
         .collect();
     std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
+    remove_stale_outputs(&opts.out).map_err(|e| io_fail("an old output in", &opts.out, e))?;
     let grid = *setup.model.grid();
     let info = setup.model.info();
     let tip_path = opts.out.join("tip.csv");
@@ -253,6 +273,18 @@ pub fn run<T: Real>(
     observe(&setup, 0, 0, &mut rec)?;
     for n in 0..steps {
         let t = n as f64 * dt;
+        if let Some((name, v)) = schedule
+            .iter()
+            .map(|s| (s.param, s.value.eval(&[t])))
+            .find(|p| !p.1.is_finite())
+        {
+            status = "invalid_schedule".into();
+            message = Some(format!(
+                "the schedule of `{}` gives {v} at t = {t}",
+                info.params[name].name
+            ));
+            break;
+        }
         for s in &schedule {
             setup.model.set_param(s.param, s.value.eval(&[t]));
         }
@@ -267,22 +299,31 @@ pub fn run<T: Real>(
             shift_left(&mut *setup.model);
             shifts += 1;
         }
-        let check = done % spec.time.check_every.max(1) == 0 || done == steps;
-        if check || done % every == 0 {
-            // Outputs and checks see filled halos.
+        // Every step that writes output is checked first, with fresh halos: no
+        // output is ever written from a field that is not finite.
+        let output = done % every == 0 || done == steps || snap_steps.iter().any(|s| s.0 == done);
+        let check = output || done % spec.time.check_every.max(1) == 0;
+        if check {
             setup.boundaries.apply(&mut *setup.model);
+            if let Err(b) = check_finite(&*setup.model, done, done as f64 * dt) {
+                status = "blew_up".into();
+                message = Some(format!(
+                    "{b}. Everything written before this step was checked finite and is kept in {}. \
+                     A smaller time step or a gentler load may help.",
+                    opts.out.display()
+                ));
+                break;
+            }
         }
-        if check && let Err(b) = check_finite(&*setup.model, done, done as f64 * dt) {
-            status = "blew_up".into();
-            message = Some(format!(
-                "{b}. Outputs up to the last finite check are kept in {}. A smaller time step or a \
-                 gentler load may help.",
-                opts.out.display()
-            ));
-            break;
-        }
-        if done % every == 0 || snap_steps.iter().any(|s| s.0 == done) {
-            let tip = observe(&setup, done, shifts, &mut rec)?;
+        if output {
+            let tip = match observe(&setup, done, shifts, &mut rec) {
+                Ok(t) => t,
+                Err(e) => {
+                    status = "io_error".into();
+                    message = Some(e.message);
+                    break;
+                }
+            };
             if let Some(b) = &bar {
                 b.set_position(done);
                 if let Some(p) = tip {
@@ -351,7 +392,7 @@ pub fn run<T: Real>(
     let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
     std::fs::write(&path, json + "\n").map_err(|e| io_fail("the summary", &path, e))?;
     match message {
-        Some(m) if status == "blew_up" => Err(RunFailure {
+        Some(m) if status != "finished" => Err(RunFailure {
             message: m,
             summary: Some(summary),
         }),

@@ -327,8 +327,43 @@ impl Scene {
             );
         }
         let g = &s.grid;
-        if g.nx < 4 || g.ny < 4 || !(g.dx > 0.0) || !(g.dy > 0.0) {
-            errors.push(self.whole("the grid needs nx, ny >= 4 and dx, dy > 0", "[grid]"));
+        if g.nx < 4
+            || g.ny < 4
+            || !(g.dx > 0.0 && g.dx.is_finite())
+            || !(g.dy > 0.0 && g.dy.is_finite())
+        {
+            errors.push(self.whole("the grid needs nx, ny >= 4 and finite dx, dy > 0", "[grid]"));
+        }
+        // A limit well above any grid this tool runs, and far from overflow.
+        if g.nx.checked_mul(g.ny).is_none_or(|c| c > 1 << 30) {
+            errors.push(self.whole(
+                &format!(
+                    "a {} x {} grid is too large (at most 2^30 cells)",
+                    g.nx, g.ny
+                ),
+                "[grid]",
+            ));
+        }
+        if !(s.time.t_end >= 0.0 && s.time.t_end.is_finite()) {
+            errors.push(self.whole(
+                &format!(
+                    "time.t_end must be a finite time >= 0, not {}",
+                    s.time.t_end
+                ),
+                "[time]",
+            ));
+        }
+        if s.output
+            .snapshots
+            .iter()
+            .any(|t| !(*t >= 0.0 && t.is_finite()))
+        {
+            errors.push(self.whole("output.snapshots must be finite times >= 0", "[output]"));
+        }
+        if let Some(tip) = &s.output.tip
+            && !(tip.level.is_finite() && tip.behind >= 0.0 && tip.behind.is_finite())
+        {
+            errors.push(self.whole("output.tip needs a finite level and behind >= 0", "[output"));
         }
         if info.needs_square_cells && g.dx != g.dy {
             errors.push(self.whole(
@@ -431,8 +466,7 @@ impl Scene {
                 ));
             }
             if let Err(mut d) = PointExpr::parse(text.get_ref(), &["t"], &constants) {
-                let at = string_start(&self.file.text, span_of(text));
-                d.span = Span::new(d.span.start + at, d.span.end + at);
+                locate_in_value(&mut d, &self.file.text, text);
                 errors.push(d);
             }
         }
@@ -553,11 +587,10 @@ impl Scene {
         let mut errors = Vec::new();
         for (name, text) in &self.spec.initial {
             let k = info.slot_index(name.get_ref()).expect("checked");
-            let at = string_start(&self.file.text, span_of(text));
             let expr = match PointExpr::parse(text.get_ref(), &vars, &constants) {
                 Ok(e) => e,
                 Err(mut d) => {
-                    d.span = Span::new(d.span.start + at, d.span.end + at);
+                    locate_in_value(&mut d, &self.file.text, text);
                     errors.push(d);
                     continue;
                 }
@@ -600,6 +633,19 @@ impl Scene {
                 );
             }
         }
+        // Outputs of a slot this specialisation does not allocate would silently be missing.
+        let out = &self.spec.output;
+        let tip = out.tip.iter().map(|t| &t.field);
+        for name in out.npy.iter().chain(&out.png).chain(&out.vtk).chain(tip) {
+            if let Some(k) = info.slot_index(name)
+                && model.slot(k).is_none()
+            {
+                errors.push(self.whole(
+                    &format!("output `{name}` is not used by `{}` with these switches, so it cannot be written", info.name),
+                    "[output",
+                ));
+            }
+        }
         if !errors.is_empty() {
             return Err(self.error(errors));
         }
@@ -637,15 +683,22 @@ impl Scene {
     }
 }
 
-/// Byte offset of a string value's first character (after its opening quotes).
-fn string_start(text: &str, span: Span) -> usize {
-    let rest = &text[span.start..];
-    if rest.starts_with("\"\"\"") || rest.starts_with("'''") {
-        span.start + 3
-    } else if rest.starts_with('"') || rest.starts_with('\'') {
-        span.start + 1
+/// Moves a diagnostic's span from an offset into a string value to the file: exact
+/// when the value appears in the file as written (no escapes); otherwise the whole
+/// value is marked.
+fn locate_in_value(d: &mut Diagnostic, text: &str, value: &Spanned<String>) {
+    let span = span_of(value);
+    let raw = &text[span.start.min(text.len())..span.end.min(text.len())];
+    let quote = ["\"\"\"", "'''", "\"", "'"]
+        .into_iter()
+        .find(|q| raw.starts_with(q))
+        .map_or(0, str::len);
+    let inner = &raw[quote.min(raw.len())..];
+    if inner.starts_with(value.get_ref().as_str()) && d.span.end <= value.get_ref().len() {
+        let at = span.start + quote;
+        d.span = Span::new(d.span.start + at, d.span.end + at);
     } else {
-        span.start
+        d.span = span;
     }
 }
 

@@ -57,6 +57,17 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
+/// A usable axis range: finite and of positive length.
+fn widen((lo, hi): (f64, f64)) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    }
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -81,6 +92,8 @@ impl Plot {
                     .flat_map(|s| s.points.iter().map(|p| p.1)),
             )
         });
+        let (x0, x1) = widen((x0, x1));
+        let (y0, y1) = widen((y0, y1));
         let px = |x: f64| left + (x - x0) / (x1 - x0) * (w - left - right);
         let py = |y: f64| h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom);
         let mut s = String::new();

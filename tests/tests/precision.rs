@@ -18,7 +18,10 @@ fn relative_difference(a: &dyn Model<f64>, b: &dyn Model<f32>, slot: &str) -> f6
     let x = a.field(slot).unwrap().interior();
     let y = b.field(slot).unwrap().interior();
     let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    x.iter().zip(y.iter()).fold(0.0f64, |m, (p, q)| m.max((p - *q as f64).abs())) / scale
+    x.iter()
+        .zip(y.iter())
+        .fold(0.0f64, |m, (p, q)| m.max((p - *q as f64).abs()))
+        / scale
 }
 
 #[test]
@@ -33,8 +36,12 @@ fn f32_fracture_tracks_f64() {
         _ => 0.0,
     };
     for name in ["u.x", "u.y", "phi"] {
-        a.field_mut(name).unwrap().fill_with(&grid, |x, y| init(x, y, name));
-        b.field_mut(name).unwrap().fill_with(&grid, |x, y| init(x, y, name));
+        a.field_mut(name)
+            .unwrap()
+            .fill_with(&grid, |x, y| init(x, y, name));
+        b.field_mut(name)
+            .unwrap()
+            .fill_with(&grid, |x, y| init(x, y, name));
     }
     run(&mut *a, 300, 0.002);
     run(&mut *b, 300, 0.002);

@@ -27,20 +27,50 @@ fn step<T: Real>(s: &mut Setup<T>) {
     s.model.step(10.0, 0.002);
 }
 
+/// A state 5000 steps in (t = 10): the crack is opening and the elastic waves have
+/// crossed the plate. From rest, the first steps are not representative: ahead of
+/// the wave fronts the fields are exponentially small, denormal numbers, and
+/// arithmetic on those is many times slower.
+fn warm_state() -> Vec<Option<stagger_runtime::Field<f64>>> {
+    let mut s = setup::<f64>(fracture::build::<f64>);
+    for n in 0..5000 {
+        s.boundaries.apply(&mut *s.model);
+        s.model.step(n as f64 * 0.002, 0.002);
+    }
+    (0..s.model.info().slots.len())
+        .map(|k| s.model.slot(k).cloned())
+        .collect()
+}
+
+fn load<T: Real>(s: &mut Setup<T>, state: &[Option<stagger_runtime::Field<f64>>]) {
+    for (k, f) in state.iter().enumerate() {
+        if let (Some(src), Some(dst)) = (f, s.model.slot_mut(k)) {
+            for (d, v) in dst.array_mut().iter_mut().zip(src.array().iter()) {
+                *d = T::lit(*v);
+            }
+        }
+    }
+}
+
 fn kernels(c: &mut Criterion) {
     let cells = 800 * 400;
+    let warm = warm_state();
     let mut g = c.benchmark_group("fracture 800x400 step");
     g.throughput(Throughput::Elements(cells));
     g.sample_size(30);
     let mut fused = setup::<f64>(fracture::build::<f64>);
+    load(&mut fused, &warm);
     g.bench_function("generated fused f64", |b| b.iter(|| step(&mut fused)));
     let mut fused32 = setup::<f32>(fracture::build::<f32>);
+    load(&mut fused32, &warm);
     g.bench_function("generated fused f32", |b| b.iter(|| step(&mut fused32)));
     let mut recompute = setup::<f64>(fracture_recompute::build::<f64>);
+    load(&mut recompute, &warm);
     g.bench_function("generated recompute f64", |b| {
         b.iter(|| step(&mut recompute))
     });
     let mut hand = setup::<f64>(handwritten::build);
+    load(&mut hand, &warm);
     g.bench_function("hand-written two-pass f64", |b| b.iter(|| step(&mut hand)));
     g.finish();
 

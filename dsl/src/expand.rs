@@ -875,17 +875,8 @@ impl<'a> Expander<'a> {
                 Ok(Value::scalar(self.module.arena.num(v)))
             }
             Symbol::Spacing(a) => Ok(Value::scalar(self.module.arena.spacing(a))),
-            Symbol::Field(f) | Symbol::Velocity(f) => {
-                let field = &self.module.fields[f];
-                let slots = match sym {
-                    Symbol::Velocity(_) => field
-                        .velocity
-                        .as_ref()
-                        .map(|v| v.1.clone())
-                        .unwrap_or_default(),
-                    _ => field.slots.clone(),
-                };
-                let rank = field.rank;
+            Symbol::Field(_) | Symbol::Velocity(_) => {
+                let (rank, slots) = self.slots_of(sym);
                 let comps = slots
                     .iter()
                     .map(|&s| self.module.arena.leaf(SymLeaf::Slot(s)))
@@ -1238,19 +1229,8 @@ impl<'a> Expander<'a> {
                 (l.rank, l.comps.iter().map(|&c| Var::Let(c)).collect())
             }
             Some((sym @ (Symbol::Field(_) | Symbol::Velocity(_)), _)) => {
-                let (Symbol::Field(f) | Symbol::Velocity(f)) = sym else {
-                    unreachable!()
-                };
-                let field = &self.module.fields[f];
-                let slots = match sym {
-                    Symbol::Velocity(_) => field
-                        .velocity
-                        .as_ref()
-                        .map(|v| v.1.clone())
-                        .unwrap_or_default(),
-                    _ => field.slots.clone(),
-                };
-                (field.rank, slots.into_iter().map(Var::Slot).collect())
+                let (rank, slots) = self.slots_of(sym);
+                (rank, slots.into_iter().map(Var::Slot).collect())
             }
             Some((sym, _)) => {
                 let d = Diagnostic::new(
@@ -1495,6 +1475,28 @@ impl<'a> Expander<'a> {
 }
 
 impl Expander<'_> {
+    /// Rank and storage slots of a field or of its velocity.
+    fn slots_of(&self, sym: Symbol) -> (Rank, Vec<u32>) {
+        match sym {
+            Symbol::Field(f) => (
+                self.module.fields[f].rank,
+                self.module.fields[f].slots.clone(),
+            ),
+            Symbol::Velocity(f) => {
+                let field = &self.module.fields[f];
+                (
+                    field.rank,
+                    field
+                        .velocity
+                        .as_ref()
+                        .map(|v| v.1.clone())
+                        .unwrap_or_default(),
+                )
+            }
+            _ => (Rank::Scalar, Vec::new()),
+        }
+    }
+
     /// Whether an expression reads a field or takes a difference, looking through
     /// `let` definitions and function applications.
     fn depends_on_space(&self, id: SymId) -> bool {

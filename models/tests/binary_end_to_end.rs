@@ -109,42 +109,55 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn a_time_step_past_the_stability_limit_is_refused_with_a_location() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-dt-{}", std::process::id()));
+/// `stagger check` on the chapter-3 scene with one edit: it must fail, and its
+/// message must contain every one of `needles`.
+fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {
+    let dir = std::env::temp_dir().join(format!("stagger-e2e-{file}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let text = include_str!("../scenes/ch3_eta20.toml").replace("dt = 0.002", "dt = 0.05");
-    let path = dir.join("too_big.toml");
-    std::fs::write(&path, text).unwrap();
+    let path = dir.join(file);
+    std::fs::write(
+        &path,
+        include_str!("../scenes/ch3_eta20.toml").replace(from, to),
+    )
+    .unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_stagger"))
         .args(["check", path.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("too_big.toml:") && err.contains("past the stability limit"),
-        "{err}"
-    );
     std::fs::remove_dir_all(&dir).ok();
+    assert!(!out.status.success(), "{file} was accepted");
+    let err = String::from_utf8_lossy(&out.stderr);
+    for n in needles {
+        assert!(err.contains(n), "no `{n}` in:\n{err}");
+    }
+}
+
+#[test]
+fn a_time_step_past_the_stability_limit_is_refused_with_a_location() {
+    check_refuses(
+        "too_big.toml",
+        "dt = 0.002",
+        "dt = 0.05",
+        &["too_big.toml:", "past the stability limit"],
+    );
 }
 
 #[test]
 fn a_misspelt_parameter_is_reported_at_its_line_with_a_caret() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-typo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = include_str!("../scenes/ch3_eta20.toml").replace("Ec = 1.0", "Ecc = 1.0");
-    let path = dir.join("typo.toml");
-    std::fs::write(&path, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args(["check", path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("unknown parameter `Ecc`") && err.contains('^') && err.contains("typo.toml:"),
-        "{err}"
+    check_refuses(
+        "typo.toml",
+        "Ec = 1.0",
+        "Ecc = 1.0",
+        &["unknown parameter `Ecc`", "^", "typo.toml:"],
     );
-    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_end_time_that_is_not_finite_is_refused() {
+    check_refuses(
+        "forever.toml",
+        "t_end = 320",
+        "t_end = inf",
+        &["t_end must be a finite time"],
+    );
 }

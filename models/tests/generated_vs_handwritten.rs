@@ -15,6 +15,22 @@ use stagger_runtime::scene::Scene;
 
 const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
 
+/// Largest difference between two models' interiors of a field, relative to the
+/// largest value of the first.
+fn relative_difference(
+    a: &dyn stagger_runtime::Model<f64>,
+    b: &dyn stagger_runtime::Model<f64>,
+    name: &str,
+) -> f64 {
+    let x = a.field(name).unwrap().interior();
+    let y = b.field(name).unwrap().interior();
+    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+    x.iter()
+        .zip(y.iter())
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+        / scale
+}
+
 /// The chapter-3 scene on a 200 x 100 grid, with the load raised so that the short
 /// initial crack runs within the test.
 fn reduced() -> Scene {
@@ -54,14 +70,7 @@ fn generated_kernel_matches_the_hand_written_one() {
         }
         if (n + 1) % 1000 == 0 {
             for (k, name) in slots.iter().enumerate() {
-                let a = generated.model.field(name).unwrap().interior();
-                let b = hand.model.field(name).unwrap().interior();
-                let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-                let d = a
-                    .iter()
-                    .zip(b.iter())
-                    .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-                    / scale;
+                let d = relative_difference(&*generated.model, &*hand.model, name);
                 assert!(
                     d.is_finite() && d < 1e-10,
                     "{name} differs by {d:e} (relative) after {} steps",
@@ -142,14 +151,7 @@ fn generated_kernel_matches_the_hand_written_one_under_thermal_load_and_damping(
         }
     }
     for name in ["u.x", "u.y", "v.x", "v.y", "phi"] {
-        let a = generated.model.field(name).unwrap().interior();
-        let b = hand.model.field(name).unwrap().interior();
-        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-        let d = a
-            .iter()
-            .zip(b.iter())
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-            / scale;
+        let d = relative_difference(&*generated.model, &*hand.model, name);
         eprintln!("{name}: {d:.1e}");
         assert!(
             d.is_finite() && d < 1e-10,

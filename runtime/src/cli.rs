@@ -163,14 +163,9 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     failed += 1;
                 }
             }
-            let command = std::env::args().collect::<Vec<_>>().join(" ");
-            match crate::suite::report(&s, &out, &results.unwrap_or_else(|| out.clone()), &command)
-            {
-                Ok(md) => print!("{md}"),
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return 1;
-                }
+            let code = write_report(&s, &out, results);
+            if code != 0 {
+                return code;
             }
             if failed > 0 { 3 } else { 0 }
         }
@@ -187,18 +182,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 }
             };
             let out = out.unwrap_or_else(|| default_out(&suite));
-            let command = std::env::args().collect::<Vec<_>>().join(" ");
-            match crate::suite::report(&s, &out, &results.unwrap_or_else(|| out.clone()), &command)
-            {
-                Ok(md) => {
-                    print!("{md}");
-                    0
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    1
-                }
-            }
+            write_report(&s, &out, results)
         }
         Command::Check { scene } => match load(models, &scene) {
             Ok((s, entry)) => {
@@ -243,6 +227,30 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 describe(entry.info);
             }
             0
+        }
+    }
+}
+
+/// Writes a suite's report from the runs in `out` and prints it; the exit code.
+fn write_report(
+    suite: &crate::suite::Suite,
+    out: &std::path::Path,
+    results: Option<PathBuf>,
+) -> i32 {
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    match crate::suite::report(
+        suite,
+        out,
+        &results.unwrap_or_else(|| out.to_path_buf()),
+        &command,
+    ) {
+        Ok(md) => {
+            print!("{md}");
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
         }
     }
 }

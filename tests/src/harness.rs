@@ -85,23 +85,31 @@ impl Reference {
         }
     }
 
-    pub fn step(&mut self, t: f64, dt: f64) {
-        let interp = Interpreter {
+    fn interpreter(&self) -> Interpreter<'_> {
+        Interpreter {
             prog: &self.program,
             params: self.params.clone(),
             spacing: self.spacing,
             switches: self.switches.clone(),
-        };
+        }
+    }
+
+    /// The state as the interpreter takes it: one array per slot (a row of zeros for
+    /// a slot this specialisation does not allocate).
+    fn arrays(&self) -> Vec<stagger_runtime::ndarray::Array2<f64>> {
         let stride = self.shape.nx + 2 * self.shape.halo;
-        let mut arrays: Vec<_> = self
-            .fields
+        self.fields
             .iter()
             .map(|f| match f {
                 Some(f) => f.array().clone(),
                 None => stagger_runtime::ndarray::Array2::zeros((1, stride)),
             })
-            .collect();
-        interp.step(&mut arrays, self.shape, t, dt);
+            .collect()
+    }
+
+    pub fn step(&mut self, t: f64, dt: f64) {
+        let mut arrays = self.arrays();
+        self.interpreter().step(&mut arrays, self.shape, t, dt);
         for (f, a) in self.fields.iter_mut().zip(arrays) {
             if let Some(f) = f {
                 f.array_mut().assign(&a);
@@ -110,21 +118,8 @@ impl Reference {
     }
 
     pub fn derived(&self, index: usize, t: f64) -> stagger_runtime::ndarray::Array2<f64> {
-        let interp = Interpreter {
-            prog: &self.program,
-            params: self.params.clone(),
-            spacing: self.spacing,
-            switches: self.switches.clone(),
-        };
-        let stride = self.shape.nx + 2 * self.shape.halo;
-        let arrays: Vec<_> = self
-            .fields
-            .iter()
-            .map(|f| match f {
-                Some(f) => f.array().clone(),
-                None => stagger_runtime::ndarray::Array2::zeros((1, stride)),
-            })
-            .collect();
+        let interp = self.interpreter();
+        let arrays = self.arrays();
         // Derived outputs are the intermediates that come from a `let`, in order.
         let inter = self
             .program

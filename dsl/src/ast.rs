@@ -194,6 +194,8 @@ pub struct UpdateDecl {
     pub expr: Expr,
     pub integrator: Option<Ident>,
     pub constraints: Vec<Constraint>,
+    /// `traction sigma`: the `let` that is the field's stress, zero beyond free sides.
+    pub traction: Option<Ident>,
     pub span: Span,
 }
 

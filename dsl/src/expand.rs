@@ -1442,13 +1442,37 @@ impl<'a> Expander<'a> {
                 span: c.span,
             });
         }
+        let traction = u.traction.as_ref().and_then(|name| self.traction_let(name));
         self.module.updates.push(UpdateDef {
             field: field_index,
             integrator,
             rates: rate.comps,
             constraints,
+            traction,
             span: u.span,
         });
+    }
+
+    /// The `let` a `traction` clause names: it must be a `let` (not a field or an
+    /// energy), since the kernel zeroes its stored values beyond free sides.
+    fn traction_let(&mut self, name: &ast::Ident) -> Option<usize> {
+        if let Some(k) = self.module.lets.iter().position(|l| l.name == name.name)
+            && !self.module.lets[k].is_energy
+        {
+            return Some(k);
+        }
+        let d = Diagnostic::new(
+            ErrorKind::Invalid,
+            name.span,
+            format!(
+                "`traction {}` needs a `let` declared before this update",
+                name.name
+            ),
+        )
+        .label("not a `let`")
+        .help("name the stress, e.g. `let sigma = d(E)/d(eps)` then `traction sigma`");
+        self.error(d);
+        None
     }
 
     /// A scalar that depends on no field: numbers, parameters, constants.

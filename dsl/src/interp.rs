@@ -26,6 +26,9 @@ pub struct Interpreter<'p> {
     pub params: Vec<f64>,
     pub spacing: [f64; 2],
     pub switches: Vec<bool>,
+    /// Traction-free sides (left, right, bottom, top) per field index: a stress of
+    /// that field (`traction`) is zero beyond them.
+    pub free: Vec<[bool; 4]>,
 }
 
 /// The grid shape the arrays have.
@@ -51,6 +54,7 @@ impl<'p> Interpreter<'p> {
             params: prog.params.iter().map(|p| p.default).collect(),
             spacing: [dx, dy],
             switches: vec![false; prog.switches.len()],
+            free: vec![[false; 4]; prog.fields.len()],
         }
     }
 
@@ -96,11 +100,42 @@ impl<'p> Interpreter<'p> {
                 if let Some(v) = p.cache.borrow().get(&key) {
                     return *v;
                 }
-                let v = self.eval(self.prog.intermediates[*k as usize].value, key.1, key.2, p);
+                let inter = &self.prog.intermediates[*k as usize];
+                let v = if self.beyond_free(inter, key.1, key.2, p.shape) {
+                    0.0
+                } else {
+                    self.eval(inter.value, key.1, key.2, p)
+                };
                 p.cache.borrow_mut().insert(key, v);
                 v
             }
         }
+    }
+
+    /// Whether a stress point lies outside the material of a field with free sides:
+    /// the material spans positions `0 ..= n - 1` along each axis.
+    fn beyond_free(
+        &self,
+        inter: &crate::stencil::Intermediate,
+        i: isize,
+        j: isize,
+        shape: Shape,
+    ) -> bool {
+        let Some(field) = inter.traction_of else {
+            return false;
+        };
+        let [left, right, bottom, top] = self.free[field];
+        let (ox, oy) = match inter.location {
+            crate::ast::Location::Vertex => (0.0, 0.0),
+            crate::ast::Location::Cell => (0.5, 0.5),
+            crate::ast::Location::XEdge => (0.5, 0.0),
+            crate::ast::Location::YEdge => (0.0, 0.5),
+        };
+        let (x, y) = (i as f64 + ox, j as f64 + oy);
+        (left && x < 0.0)
+            || (right && x > (shape.nx - 1) as f64)
+            || (bottom && y < 0.0)
+            || (top && y > (shape.ny - 1) as f64)
     }
 
     /// One step: every update's rate at every interior point from the old state,
@@ -196,9 +231,13 @@ impl<'p> Interpreter<'p> {
             t,
             cache: RefCell::new(HashMap::new()),
         };
-        let value = self.prog.intermediates[inter].value;
+        let it = &self.prog.intermediates[inter];
         Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
-            self.eval(value, i as isize, j as isize, &point)
+            if self.beyond_free(it, i as isize, j as isize, shape) {
+                0.0
+            } else {
+                self.eval(it.value, i as isize, j as isize, &point)
+            }
         })
     }
 }

@@ -130,6 +130,8 @@ pub struct UpdateDef {
     /// Rate (first order) or acceleration (second order), one per component.
     pub rates: Vec<SymId>,
     pub constraints: Vec<Constraint>,
+    /// The `let` named by `traction`: the field's stress, zero beyond free sides.
+    pub traction: Option<usize>,
     pub span: Span,
 }
 

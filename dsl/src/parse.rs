@@ -105,6 +105,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::kw_spacing => "`spacing`",
         Rule::kw_below => "`below`",
         Rule::kw_until => "`until`",
+        Rule::kw_traction => "`traction`",
         Rule::component_name => "a component (x, y, xx, xy, yy)",
         Rule::grid_decl
         | Rule::param_decl
@@ -118,9 +119,11 @@ fn rule_name(rule: Rule) -> &'static str {
         | Rule::update_decl => {
             "a statement (grid, param, const, switch, field, input, let, energy, fn, update)"
         }
-        Rule::by_clause | Rule::clamp_clause | Rule::irreversible_clause | Rule::hold_clause => {
-            "a clause (by, clamp, irreversible, hold)"
-        }
+        Rule::by_clause
+        | Rule::clamp_clause
+        | Rule::irreversible_clause
+        | Rule::hold_clause
+        | Rule::traction_clause => "a clause (by, clamp, irreversible, hold, traction)",
         _ => "more input",
     }
 }
@@ -220,6 +223,7 @@ fn is_keyword(rule: Rule) -> bool {
             | kw_irreversible
             | kw_below
             | kw_hold
+            | kw_traction
             | kw_until
             | kw_if
             | kw_then
@@ -362,6 +366,7 @@ fn item(pair: Pair<Rule>) -> Item {
                 expr: value,
                 integrator: None,
                 constraints: Vec::new(),
+                traction: None,
                 span: sp,
             };
             for p in parts {
@@ -381,6 +386,10 @@ fn constraint_or_by(pair: Pair<Rule>, decl: &mut UpdateDecl) {
     let mut guard_cond = None;
     if rule == Rule::by_clause {
         decl.integrator = parts.next().map(ident);
+        return;
+    }
+    if rule == Rule::traction_clause {
+        decl.traction = parts.next().map(ident);
         return;
     }
     for p in parts {

@@ -320,6 +320,13 @@ impl<'m> Placer<'m> {
         let decl = &self.m.lets[comp.let_index];
         let (name, span, is_energy, value) =
             (comp.name.clone(), decl.span, decl.is_energy, comp.value);
+        let let_index = comp.let_index;
+        let traction_of = self
+            .m
+            .updates
+            .iter()
+            .find(|u| u.traction == Some(let_index))
+            .map(|u| u.field);
         let placed = self.place(value, loc, 0, 0)?;
         let inter = Intermediate {
             name,
@@ -328,6 +335,7 @@ impl<'m> Placer<'m> {
             span,
             origin: Origin::Let(c),
             is_energy,
+            traction_of,
         };
         Ok(self.push_intermediate(InterKey::Let(c), inter))
     }
@@ -356,6 +364,7 @@ impl<'m> Placer<'m> {
             span,
             origin: Origin::Anonymous,
             is_energy: false,
+            traction_of: None,
         };
         Ok(self.push_intermediate(InterKey::Anonymous(placed), inter))
     }

@@ -9,7 +9,8 @@
 //! state and writes the new, so no update waits for another: the step fuses into one
 //! sweep whatever the model (its updates are explicit in time).
 //!
-//! Strategies: [`Strategy::Recompute`] inlines everything (no buffers);
+//! Strategies: [`Strategy::Recompute`] inlines everything but a stress named by a
+//! `traction` clause (free sides zero its buffered rows);
 //! [`Strategy::Fused`] buffers an intermediate when it is evaluated at two or more
 //! (context, offset) pairs and costs more than a read.
 
@@ -123,9 +124,12 @@ impl Schedule {
                     );
                 }
             }
-            let worth = strategy == Strategy::Fused
-                && uses.len() >= 2
-                && cost(prog, prog.intermediates[k as usize].value) >= 2;
+            // A stress (`traction`) is always buffered: free sides zero its rows.
+            let masked = prog.intermediates[k as usize].traction_of.is_some() && !uses.is_empty();
+            let worth = masked
+                || (strategy == Strategy::Fused
+                    && uses.len() >= 2
+                    && cost(prog, prog.intermediates[k as usize].value) >= 2);
             buffered[k as usize] = worth;
             if !worth {
                 continue;

@@ -45,6 +45,9 @@ pub struct Intermediate {
     pub origin: Origin,
     /// Declared with `energy`.
     pub is_energy: bool,
+    /// A component of the stress (`traction` clause) of this field: the kernel
+    /// zeroes it beyond the field's free sides.
+    pub traction_of: Option<usize>,
 }
 
 #[derive(Clone, Debug)]
@@ -97,6 +100,19 @@ pub struct Program {
 pub type Extent = [(i32, i32); 2];
 
 impl Program {
+    /// Fields with a stress (`traction` clause), in declaration order: the fields a
+    /// scene may give free sides.
+    pub fn traction_fields(&self) -> Vec<usize> {
+        let mut out: Vec<usize> = self
+            .intermediates
+            .iter()
+            .filter_map(|i| i.traction_of)
+            .collect();
+        out.sort();
+        out.dedup();
+        out
+    }
+
     /// Reads of field slots and intermediates directly under `root` (not through
     /// intermediates), with their offsets.
     pub fn accesses(&self, root: StId) -> Vec<Access> {

@@ -54,6 +54,11 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model("update u'' = div(eps)\nupdate phi' = phi + u\n"),
         ),
         (
+            "traction_not_a_let",
+            ErrorKind::Invalid,
+            model("update u'' = div(eps)\n  traction sigma\nupdate phi' = lap9(phi)\n"),
+        ),
+        (
             "rank_component",
             ErrorKind::Rank,
             model(&format!("{UPDATES}let q = phi.x\n")),

@@ -17,7 +17,7 @@
 
 use ndarray::Array2;
 use rayon::prelude::*;
-use stagger_runtime::{Field, Grid, Location, Model, ModelInfo};
+use stagger_runtime::{Field, FreeSides, Grid, Location, Model, ModelInfo};
 
 /// Parameters in the order of `fracture.pf`.
 #[derive(Clone, Debug)]
@@ -47,6 +47,8 @@ pub struct HandFracture {
     syy: Array2<f64>,
     gg: Array2<f64>,
     eel: Array2<f64>,
+    /// Traction-free sides of `u` (left, right, bottom, top).
+    free: [bool; 4],
 }
 
 const UX: usize = 0;
@@ -113,6 +115,7 @@ impl HandFracture {
             syy: Array2::zeros(shape),
             gg: Array2::zeros(shape),
             eel: Array2::zeros(shape),
+            free: [false; 4],
         }
     }
 
@@ -182,6 +185,24 @@ impl HandFracture {
                 eel[c] = 0.5 * k * a * a + mu * (2.0 * exy * exy + 0.5 * (exx - eyy) * (exx - eyy));
             }
         });
+        // Traction-free sides (eq. 4.1.3 in finite-volume form): no stress in the
+        // cells outside the material, which spans vertex lines 0 ..= n - 1.
+        let (nx, ny, h) = (self.grid.nx, self.grid.ny, self.h);
+        let [left, right, bottom, top] = self.free;
+        for r in 0..rows {
+            for c in 0..w {
+                let (i, j) = (c as isize - h as isize, r as isize - h as isize);
+                let outside = (left && i < 0)
+                    || (right && i >= nx as isize - 1)
+                    || (bottom && j < 0)
+                    || (top && j >= ny as isize - 1);
+                if outside {
+                    self.sxx[[r, c]] = 0.0;
+                    self.sxy[[r, c]] = 0.0;
+                    self.syy[[r, c]] = 0.0;
+                }
+            }
+        }
     }
 
     /// Pass 2: vertices and cells of the interior.
@@ -330,6 +351,18 @@ impl Model<f64> for HandFracture {
     fn step(&mut self, t: f64, dt: f64) {
         self.cells();
         self.update(t, dt);
+    }
+    fn free_sides(&self, field: usize) -> FreeSides {
+        if field == 0 {
+            FreeSides(self.free)
+        } else {
+            FreeSides::default()
+        }
+    }
+    fn set_free_sides(&mut self, field: usize, sides: FreeSides) {
+        if field == 0 {
+            self.free = sides.0;
+        }
     }
     fn derived(&self, index: usize, _t: f64) -> Array2<f64> {
         let name = info().derived[index].name;

@@ -122,7 +122,17 @@ fn generated_kernel_matches_the_hand_written_one() {
 /// variant) scaled by gamma, with damping in broken material, from the same start.
 #[test]
 fn generated_kernel_matches_the_hand_written_one_under_thermal_load_and_damping() {
-    let text = SCENE
+    thermal_comparison(false);
+}
+
+/// The same with traction-free edges (eq. 4.1.3) on all four sides.
+#[test]
+fn generated_kernel_matches_the_hand_written_one_with_free_edges() {
+    thermal_comparison(true);
+}
+
+fn thermal_comparison(free: bool) {
+    let mut text = SCENE
         .replace("nx = 800", "nx = 120")
         .replace("ny = 400", "ny = 60")
         .replace("eta = 20", "eta = 2")
@@ -135,6 +145,14 @@ fn generated_kernel_matches_the_hand_written_one_under_thermal_load_and_damping(
             "[initial]",
             "[initial]\ndT = \"0.01 - 0.01 tanh((nx/2 - i)/12)\"\nf = \"0.01 ((j - ny/2)/ny)^2\"",
         );
+    if free {
+        let start = text.find("\"u.x\" = {").unwrap();
+        let end = text.find("phi = { left").unwrap();
+        text.replace_range(
+            start..end,
+            "u = { left = \"free\", right = \"free\", bottom = \"free\", top = \"free\" }\n",
+        );
+    }
     let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let mut generated = scene
         .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
@@ -143,6 +161,8 @@ fn generated_kernel_matches_the_hand_written_one_under_thermal_load_and_damping(
         .setup::<f64>(&fracture::INFO, handwritten::build)
         .unwrap();
     assert_eq!(generated.switches, vec![true, true, true]);
+    assert_eq!(generated.model.free_sides(0).any(), free);
+    assert_eq!(hand.model.free_sides(0).any(), free);
     let dt = *scene.spec.time.dt.get_ref();
     for n in 0..2000 {
         for s in [&mut generated, &mut hand] {

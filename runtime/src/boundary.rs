@@ -67,6 +67,10 @@ pub enum Rule {
     /// The nearest interior value, copied outward (zero normal gradient). For a
     /// cell-like field this is the even mirror about the boundary line: zero flux.
     Copy,
+    /// A traction-free side of a field with a stress (see [`crate::traction`]): the
+    /// kernel zeroes the stress beyond it; the halo, which then only feeds values
+    /// outside the material, is filled as by `Copy`.
+    Free,
 }
 
 impl Rule {
@@ -91,11 +95,12 @@ impl Rule {
             "periodic" => Rule::Periodic,
             "hold" | "dirichlet" => Rule::Hold,
             "copy" | "zero_flux" | "neumann" => Rule::Copy,
+            "free" | "traction_free" => Rule::Free,
             "mirror_even" => Rule::Mirror { odd: false, plane },
             "mirror_odd" => Rule::Mirror { odd: true, plane },
             other => {
                 return Err(format!(
-                    "unknown boundary rule `{other}`: expected periodic, hold, copy (zero_flux), mirror_even or mirror_odd, \
+                    "unknown boundary rule `{other}`: expected periodic, hold, copy (zero_flux), free, mirror_even or mirror_odd, \
                      a mirror optionally @vertex or @cell"
                 ));
             }
@@ -113,6 +118,7 @@ impl fmt::Display for Rule {
             Rule::Periodic => f.write_str("periodic"),
             Rule::Hold => f.write_str("hold"),
             Rule::Copy => f.write_str("copy"),
+            Rule::Free => f.write_str("free"),
             Rule::Mirror { odd, plane } => write!(
                 f,
                 "mirror_{}@{}",
@@ -232,7 +238,7 @@ fn targets(
             .into_iter()
             .map(|i| (i, Some((i.rem_euclid(n), 1.0))))
             .collect(),
-        Rule::Copy => {
+        Rule::Copy | Rule::Free => {
             let near = if low { 0 } else { n - 1 };
             halo.into_iter().map(|i| (i, Some((near, 1.0)))).collect()
         }

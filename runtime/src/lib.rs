@@ -15,11 +15,13 @@ pub mod grid;
 pub mod model;
 pub mod real;
 pub mod time_loop;
+pub mod traction;
 
 pub use field::Field;
 pub use grid::{Grid, Location};
 pub use model::{DerivedInfo, Model, ModelInfo, ParamInfo, SlotInfo, SlotKind, SwitchInfo};
 pub use real::Real;
+pub use traction::FreeSides;
 
 /// Re-exported for generated code, so a model crate needs no direct dependency.
 pub use ndarray;

@@ -3,6 +3,7 @@
 use crate::field::Field;
 use crate::grid::{Grid, Location};
 use crate::real::Real;
+use crate::traction::FreeSides;
 use ndarray::Array2;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,6 +64,9 @@ pub struct ModelInfo {
     pub derived: &'static [DerivedInfo],
     /// Halo width every array is allocated with.
     pub halo: usize,
+    /// Fields with a stress (a `traction` clause): the ones a scene may give
+    /// traction-free sides ([`Model::set_free_sides`] takes an index into this).
+    pub traction: &'static [&'static str],
     /// The model uses the nine-point Laplacian, which assumes `dx == dy`.
     pub needs_square_cells: bool,
     /// Names the model gives the grid spacings.
@@ -105,6 +109,15 @@ pub trait Model<T: Real>: Send + Sync {
     /// Evaluates a derived quantity (by index into `info().derived`) at time `t` on
     /// the interior, indexed `[j, i]`. Needs filled halos.
     fn derived(&self, index: usize, t: f64) -> Array2<T>;
+    /// The traction-free sides of field `info().traction[field]` (none for a model
+    /// without a stress).
+    fn free_sides(&self, _field: usize) -> FreeSides {
+        FreeSides::default()
+    }
+    /// Makes sides of field `info().traction[field]` traction-free: its stress is
+    /// zero beyond them (see [`crate::traction`]). A model without a stress has no
+    /// such field; scenes refuse `free` for it before this is called.
+    fn set_free_sides(&mut self, _field: usize, _sides: FreeSides) {}
 
     fn field(&self, name: &str) -> Option<&Field<T>> {
         self.info().slot_index(name).and_then(|k| self.slot(k))

@@ -560,11 +560,53 @@ impl Scene {
             }
             out.push(rules);
         }
+        errors.extend(self.free_side_errors(info, &out));
         if errors.is_empty() {
             Ok(out)
         } else {
             Err(self.error(errors))
         }
+    }
+
+    /// `free` is a side of a field with a stress, and of all of its components.
+    fn free_side_errors(&self, info: &ModelInfo, rules: &[[Rule; 4]]) -> Vec<Diagnostic> {
+        let mut errors = Vec::new();
+        for (k, side) in Side::ALL.iter().enumerate() {
+            let mut fields: Vec<&str> = Vec::new();
+            for (s, slot) in info.slots.iter().enumerate() {
+                if rules[s][k] == Rule::Free && !fields.contains(&slot.field) {
+                    fields.push(slot.field);
+                }
+            }
+            for field in fields {
+                if !info.traction.contains(&field) {
+                    errors.push(self.whole(
+                        &format!(
+                            "`{field}` is `free` on the {} side, but `{}` gives `{field}` no stress: only {} can be traction-free (a `traction` clause on the update names the stress)",
+                            side.name(),
+                            info.name,
+                            if info.traction.is_empty() { "fields with a `traction` clause".to_string() } else { info.traction.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ") }
+                        ),
+                        "[boundary]",
+                    ));
+                    continue;
+                }
+                for (s, slot) in info.slots.iter().enumerate() {
+                    if slot.field == field && rules[s][k] != Rule::Free {
+                        errors.push(self.whole(
+                            &format!(
+                                "`{field}` is `free` on the {} side but `{}` is `{}` there: a traction-free side is free for every component and velocity",
+                                side.name(),
+                                slot.name,
+                                rules[s][k]
+                            ),
+                            "[boundary]",
+                        ));
+                    }
+                }
+            }
+        }
+        errors
     }
 
     /// Builds the model the scene describes: switches, parameters, initial state
@@ -648,6 +690,17 @@ impl Scene {
         }
         if !errors.is_empty() {
             return Err(self.error(errors));
+        }
+        for (t, field) in info.traction.iter().enumerate() {
+            let mut sides = [false; 4];
+            for (k, side) in sides.iter_mut().enumerate() {
+                *side = info
+                    .slots
+                    .iter()
+                    .enumerate()
+                    .any(|(s, slot)| slot.field == *field && rules[s][k] == Rule::Free);
+            }
+            model.set_free_sides(t, crate::traction::FreeSides(sides));
         }
         let mut boundaries = Boundaries::new(rules);
         boundaries.capture(&*model);

@@ -49,6 +49,8 @@ pub struct Reference {
     params: Vec<f64>,
     switches: Vec<bool>,
     spacing: [f64; 2],
+    /// Free sides per field of the program, copied from the model.
+    free: Vec<[bool; 4]>,
     pub fields: Vec<Option<Field<f64>>>,
     shape: Shape,
 }
@@ -63,7 +65,14 @@ impl Reference {
         let fields = (0..model.info().slots.len())
             .map(|k| model.slot(k).cloned())
             .collect();
+        let mut free = vec![[false; 4]; compiled.program.fields.len()];
+        for (t, name) in model.info().traction.iter().enumerate() {
+            if let Some(f) = compiled.program.fields.iter().position(|f| f.name == *name) {
+                free[f] = model.free_sides(t).0;
+            }
+        }
         Reference {
+            free,
             program: compiled.program,
             params: model.params(),
             switches: model.switches().to_vec(),
@@ -91,6 +100,7 @@ impl Reference {
             params: self.params.clone(),
             spacing: self.spacing,
             switches: self.switches.clone(),
+            free: self.free.clone(),
         }
     }
 

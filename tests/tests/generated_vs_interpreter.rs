@@ -85,6 +85,37 @@ fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
 }
 
 #[test]
+fn fracture_with_traction_free_sides_matches_interpreter_bitwise() {
+    use stagger_runtime::FreeSides;
+    // Every side pattern that matters: none, one low and one high side, all four.
+    let patterns = [
+        [true, false, false, true],
+        [false, true, true, false],
+        [true, true, true, true],
+    ];
+    for (n, sides) in patterns.into_iter().enumerate() {
+        for recompute in [false, true] {
+            let grid = Grid::new(17, 15, 0.2, 0.2);
+            let switches = [true, true, true];
+            let mut m = if recompute {
+                fracture_recompute::build::<f64>(grid, &switches)
+            } else {
+                fracture::build::<f64>(grid, &switches)
+            };
+            assert_eq!(m.info().traction, &["u"]);
+            m.set_free_sides(0, FreeSides(sides));
+            randomize(&mut *m, &mut Rng::new(40 + n as u64), &|name| match name {
+                "phi" => (0.0, 1.0),
+                "dT" => (0.0, 0.01),
+                "f" => (0.0, 0.5),
+                _ => (-0.05, 0.05),
+            });
+            assert_bitwise(&mut *m, fracture::SOURCE, 110, 0.002);
+        }
+    }
+}
+
+#[test]
 fn a_model_whose_names_collide_with_the_generators_matches_interpreter_bitwise() {
     for bits in 0..8u32 {
         let switches = [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0];

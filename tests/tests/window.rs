@@ -2,8 +2,8 @@
 //! place, loses only the column that leaves, and fills the entering column with a
 //! copy of its neighbour.
 
+use stagger_runtime::Grid;
 use stagger_runtime::window::shift_left;
-use stagger_runtime::{Grid, Model};
 use stagger_tests::harness::{Rng, randomize};
 use stagger_tests::*;
 

@@ -361,8 +361,38 @@ pub fn call_args(
     args
 }
 
+/// For each member of a stage that is a stress, the statement that zeroes its new
+/// row beyond the free sides of its field (see `stagger_runtime::traction`).
+pub fn traction_masks(
+    prog: &Program,
+    names: &ModelNames,
+    members: &[u32],
+    row: &Ident,
+) -> Vec<TokenStream> {
+    let traction = prog.traction_fields();
+    members
+        .iter()
+        .filter_map(|&m| {
+            let inter = &prog.intermediates[m as usize];
+            let field = inter.traction_of?;
+            let t = Literal::usize_unsuffixed(traction.iter().position(|&f| f == field)?);
+            let ring = &names.rings[m as usize];
+            let loc = super::location(inter.location);
+            let doc = format!(
+                " `{}` is the stress of `{}`: zero beyond its free sides",
+                inter.name, prog.fields[field].name
+            );
+            Some(quote! {
+                #[doc = #doc]
+                free[#t].zero_beyond(#ring.row_mut(#row), #row, #loc, HALO, nx, ny);
+            })
+        })
+        .collect()
+}
+
 /// The sweep over one band of rows: stages ahead of the update loop, then it.
 pub fn sweep_band(
+    prog: &Program,
     names: &ModelNames,
     sched: &Schedule,
     g: &Generics,
@@ -393,23 +423,30 @@ pub fn sweep_band(
             " stage {s}: rows j{:+}..=j{:+}",
             stage.window.rows.0, stage.window.rows.1
         );
+        let masks = traction_masks(prog, names, &stage.members, &r);
         stage_calls.push(quote! {
             #[doc = #doc]
             {
                 let #r = #lead;
                 if #r >= #first {
                     #name #args_g(#i0, nx + #i1, inv, #(#args),*);
+                    #(#masks)*
                 }
             }
         });
     }
     let update_args = call_args(names, update, &j, Some(&o));
+    let free_params = if prog.traction_fields().is_empty() {
+        TokenStream::new()
+    } else {
+        quote! { free: &[rt::FreeSides], ny: usize, }
+    };
     let prime = Literal::isize_unsuffixed(sched.prime as isize);
     quote! {
         /// Sweeps one band of rows: each clock tick runs the stages for the rows
         /// their buffers need next, then the update loop for row `j`.
         #[allow(clippy::too_many_arguments)]
-        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, nx: usize, stride: usize, mut band: Band<'_, T>) {
+        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, mut band: Band<'_, T>) {
             let j0 = band.j0 as isize;
             let j1 = band.j1 as isize;
             #(#rings)*

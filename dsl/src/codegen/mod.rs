@@ -41,6 +41,22 @@ fn generics(names: &ModelNames) -> Generics {
     }
 }
 
+/// In `derived`, the statement that zeroes a stress beyond its field's free sides.
+fn derived_mask(prog: &Program, k: usize, row: &proc_macro2::Ident) -> TokenStream {
+    let inter = &prog.intermediates[k];
+    let Some(field) = inter.traction_of else {
+        return TokenStream::new();
+    };
+    let t = prog
+        .traction_fields()
+        .iter()
+        .position(|&f| f == field)
+        .unwrap_or(0);
+    let t = Literal::usize_unsuffixed(t);
+    let loc = location(inter.location);
+    quote! { self.free[#t].zero_beyond(out, #row, #loc, HALO, nx, ny); }
+}
+
 fn location(loc: crate::ast::Location) -> TokenStream {
     match loc {
         crate::ast::Location::Vertex => quote! { rt::Location::Vertex },
@@ -91,7 +107,7 @@ pub fn generate(
             holds.push((ui, times));
         }
     }
-    let sweep = kernel::sweep_band(&names, sched, &g, &stages, &update);
+    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update);
     let invariants = invariants_tokens(prog, &names, &g, &mut inv, &holds);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.name));
@@ -104,6 +120,32 @@ pub fn generate(
     let info = info_tokens(prog, sched, source_path, &derived_list);
     let params = params_tokens(prog, &names);
     let n_sw = prog.switches.len();
+    // Free sides exist only for a model with a stress (a `traction` clause).
+    let has_traction = !prog.traction_fields().is_empty();
+    let n_traction = Literal::usize_unsuffixed(prog.traction_fields().len());
+    let (free_member, free_init, free_let, free_arg, free_methods) = if has_traction {
+        (
+            quote! {
+                /// Traction-free sides of each field with a stress (`INFO.traction`).
+                free: [rt::FreeSides; #n_traction],
+            },
+            quote! { free: [rt::FreeSides::default(); #n_traction], },
+            quote! { let free = &self.free; },
+            quote! { free, ny, },
+            quote! {
+                fn free_sides(&self, field: usize) -> rt::FreeSides {
+                    self.free.get(field).copied().unwrap_or_default()
+                }
+                fn set_free_sides(&mut self, field: usize, sides: rt::FreeSides) {
+                    if let Some(f) = self.free.get_mut(field) {
+                        *f = sides;
+                    }
+                }
+            },
+        )
+    } else {
+        Default::default()
+    };
     let sw_idents: Vec<_> = names.switches.clone();
     let variant_expr = if n_sw == 0 {
         quote! { 0 }
@@ -162,15 +204,17 @@ pub fn generate(
     let derived_arms: Vec<TokenStream> = derived
         .iter()
         .enumerate()
-        .map(|(d, f)| {
-            let d = Literal::usize_unsuffixed(d);
+        .map(|(d_index, f)| {
+            let d = Literal::usize_unsuffixed(d_index);
             let name = &f.name;
             let r = ident("j");
             let call = kernel::call_args(&names, f, &r, None);
+            let mask = derived_mask(prog, derived_list[d_index], &r);
             quote! {
                 #d => {
                     for j in 0..ny as isize {
                         #name #args(HALO, nx + HALO, &inv, #(#call),*);
+                        #mask
                         for (o, v) in result.row_mut(j as usize).iter_mut().zip(&out[HALO..HALO + nx]) {
                             *o = *v;
                         }
@@ -272,6 +316,7 @@ pub fn generate(
                 /// Parameter values; change them between steps.
                 pub params: Params,
                 switches: [bool; #n_sw],
+                #free_member
                 now: State<T>,
                 next: Next<T>,
             }
@@ -289,6 +334,7 @@ pub fn generate(
                         grid,
                         params: Params::default(),
                         switches: [#(#sw_idents),*],
+                        #free_init
                         now: State { #(#slot_fields: #allocs,)* },
                         next: Next { #(#evolved_fields: #next_allocs,)* },
                     }
@@ -318,7 +364,8 @@ pub fn generate(
                         })
                         .collect();
                     let now = &self.now;
-                    bands.into_par_iter().for_each(|band| sweep_band #args(now, &inv, nx, stride, band));
+                    #free_let
+                    bands.into_par_iter().for_each(|band| sweep_band #args(now, &inv, #free_arg nx, stride, band));
                     #(std::mem::swap(&mut self.now.#evolved_fields, &mut self.next.#evolved_fields);)*
                 }
             }
@@ -356,6 +403,7 @@ pub fn generate(
                 fn step(&mut self, t: f64, dt: f64) {
                     self.advance(t, dt)
                 }
+                #free_methods
                 fn derived(&self, index: usize, t: f64) -> rt::ndarray::Array2<T> {
                     let inv = invariants #args(&self.params, &self.grid, t, 0.0);
                     let (nx, ny) = (self.grid.nx, self.grid.ny);
@@ -578,6 +626,10 @@ fn info_tokens(
         quote! { rt::DerivedInfo { name: #n, location: #loc, is_energy: #e } }
     });
     let halo = sched.halo;
+    let traction = prog
+        .traction_fields()
+        .into_iter()
+        .map(|f| prog.fields[f].name.clone());
     let square = prog.needs_square_cells;
     let [sx, sy] = &prog.spacing_names;
     quote! {
@@ -591,6 +643,7 @@ fn info_tokens(
             slots: &[#(#slots),*],
             derived: &[#(#derived),*],
             halo: #halo,
+            traction: &[#(#traction),*],
             needs_square_cells: #square,
             spacing: [#sx, #sy],
         };

@@ -110,6 +110,8 @@ pub enum Func {
     Cos,
     Min,
     Max,
+    /// The unit step: 1 where the argument is `>= 0`, else 0.
+    Step,
 }
 
 impl Func {
@@ -124,6 +126,7 @@ impl Func {
             "cos" => Func::Cos,
             "min" => Func::Min,
             "max" => Func::Max,
+            "step" => Func::Step,
             _ => return None,
         })
     }
@@ -139,6 +142,7 @@ impl Func {
             Func::Cos => "cos",
             Func::Min => "min",
             Func::Max => "max",
+            Func::Step => "step",
         }
     }
 
@@ -161,6 +165,13 @@ impl Func {
             Func::Cos => a.cos(),
             Func::Min => a.min(b),
             Func::Max => a.max(b),
+            Func::Step => {
+                if a >= 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
         }
     }
 }

@@ -225,7 +225,7 @@ impl<'a> Differentiator<'a> {
                         let s = a.call(Func::Sin, vec![x]);
                         a.neg(s)
                     }
-                    Func::Abs | Func::Min | Func::Max => {
+                    Func::Abs | Func::Min | Func::Max | Func::Step => {
                         return Err(Diagnostic::new(
                             ErrorKind::Invalid,
                             a.span(id),

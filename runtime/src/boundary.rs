@@ -68,8 +68,11 @@ pub enum Rule {
     /// cell-like field this is the even mirror about the boundary line: zero flux.
     Copy,
     /// A traction-free side of a field with a stress (see [`crate::traction`]): the
-    /// kernel zeroes the stress beyond it; the halo, which then only feeds values
-    /// outside the material, is filled as by `Copy`.
+    /// kernel zeroes the stress beyond it. The halo then feeds only the cells
+    /// outside the material; it is extrapolated linearly from the free surface and
+    /// the point inside it, so that those cells see the strain of the material next
+    /// to them (a copy would give them no normal strain, and in a thermally strained
+    /// body an energy the material itself does not have).
     Free,
 }
 
@@ -208,6 +211,43 @@ fn fill_held<T: Real>(
             }
         }
     }
+    extrapolate(f, grid, rules);
+}
+
+/// The halo beyond free sides: linear from the free surface (the first or last
+/// point, see [`crate::traction`]) and its inner neighbour. x sides first, over the
+/// interior rows, then y sides over whole rows, as the other rules.
+fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4]) {
+    let h = f.halo() as isize;
+    let (nx, ny) = (grid.nx as isize, grid.ny as isize);
+    let line = |f: &mut Field<T>, n: isize, low: bool, at: &dyn Fn(isize) -> (isize, isize)| {
+        let (surface, inner) = if low { (0, 1) } else { (n - 1, n - 2) };
+        let (a, b) = (at(surface), at(inner));
+        let (s, d) = (f.get(a.0, a.1), f.get(a.0, a.1) - f.get(b.0, b.1));
+        let halo: Vec<isize> = if low {
+            (-h..0).collect()
+        } else {
+            (n..n + h).collect()
+        };
+        for k in halo {
+            let p = at(k);
+            f.set(p.0, p.1, s + d * T::lit((k - surface).abs() as f64));
+        }
+    };
+    for (low, rule) in [(true, rules[0]), (false, rules[1])] {
+        if rule == Rule::Free {
+            for j in 0..ny {
+                line(f, nx, low, &|i| (i, j));
+            }
+        }
+    }
+    for (low, rule) in [(true, rules[2]), (false, rules[3])] {
+        if rule == Rule::Free {
+            for i in -h..nx + h {
+                line(f, ny, low, &|j| (i, j));
+            }
+        }
+    }
 }
 
 fn half(loc: Location) -> (bool, bool) {
@@ -238,7 +278,9 @@ fn targets(
             .into_iter()
             .map(|i| (i, Some((i.rem_euclid(n), 1.0))))
             .collect(),
-        Rule::Copy | Rule::Free => {
+        // Filled by `extrapolate` after the other rules.
+        Rule::Free => Vec::new(),
+        Rule::Copy => {
             let near = if low { 0 } else { n - 1 };
             halo.into_iter().map(|i| (i, Some((near, 1.0)))).collect()
         }
@@ -378,6 +420,16 @@ mod tests {
         // the right vertex line n is in the halo: zero, and n+1 mirrors n-1
         assert_eq!(f.get(4, 0), 0.0);
         assert_eq!(f.get(5, 0), -f.get(3, 0));
+    }
+
+    #[test]
+    fn free_sides_extrapolate_from_the_surface() {
+        // 10 20 30 40 50 on vertices 0..5: the halo continues the line
+        let f = line(Location::Vertex, Rule::Free, 5);
+        assert_eq!(f.get(-1, 0), 0.0);
+        assert_eq!(f.get(-2, 0), -10.0);
+        assert_eq!(f.get(5, 0), 60.0);
+        assert_eq!(f.get(6, 0), 70.0);
     }
 
     #[test]

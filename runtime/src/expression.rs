@@ -74,7 +74,7 @@ fn compile(e: &Expr, vars: &[&str], constants: &BTreeMap<String, f64>) -> Result
                     name.span,
                     format!("unknown function `{}`", name.name),
                 )
-                .label("scene expressions take tanh, exp, log, sqrt, abs, sin, cos, min, max"));
+                .label("scene expressions take tanh, exp, log, sqrt, abs, sin, cos, min, max, step (1 where x >= 0, else 0)"));
             };
             if args.len() != f.arity() {
                 return Err(Diagnostic::new(

@@ -29,6 +29,7 @@ pub use rayon;
 pub mod cli;
 pub mod expression;
 pub mod output;
+pub mod path;
 pub mod runner;
 pub mod scene;
 pub mod suite;

@@ -8,7 +8,7 @@ use crate::output::{VtkArray, write_npy, write_png, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::check_finite;
-use crate::tip::{SpeedFit, Tip, find_tip, fit_speed};
+use crate::tip::{SpeedFit, Tip, energy_peak, find_tip, fit_speed};
 use crate::window::shift_left;
 use ndarray::Array2;
 use serde::Serialize;
@@ -77,10 +77,13 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn new(out: &Path, tracking: bool) -> std::io::Result<Recorder> {
+    /// `scheduled`: names of the parameters a schedule drives, recorded beside the
+    /// tip (chapter 4 reads gamma at the onset of oscillation from them).
+    fn new(out: &Path, tracking: bool, scheduled: &[&str]) -> std::io::Result<Recorder> {
         let file = if tracking {
             let mut f = std::io::BufWriter::new(std::fs::File::create(out.join("tip.csv"))?);
-            writeln!(f, "t,x_tip,y_tip,branches")?;
+            let extra: String = scheduled.iter().map(|n| format!(",{n}")).collect();
+            writeln!(f, "t,x_tip,y_tip,branches,x_energy,y_energy{extra}")?;
             f.flush()?;
             Some(f)
         } else {
@@ -93,10 +96,19 @@ impl Recorder {
         })
     }
 
-    fn push(&mut self, t: f64, tip: Tip) -> std::io::Result<()> {
+    fn push(&mut self, t: f64, tip: Tip, scheduled: &[f64]) -> std::io::Result<()> {
         self.track.push((t, tip));
         if let Some(f) = &mut self.file {
-            writeln!(f, "{},{},{},{}", t, tip.x, tip.y, tip.branches)?;
+            let (xe, ye) = match tip.energy {
+                Some((x, y)) => (x.to_string(), y.to_string()),
+                None => (String::new(), String::new()),
+            };
+            let extra: String = scheduled.iter().map(|v| format!(",{v}")).collect();
+            writeln!(
+                f,
+                "{},{},{},{},{},{}{extra}",
+                t, tip.x, tip.y, tip.branches, xe, ye
+            )?;
             f.flush()?;
         }
         Ok(())
@@ -179,7 +191,9 @@ pub fn run<T: Real>(
     let grid = *setup.model.grid();
     let info = setup.model.info();
     let tip_path = opts.out.join("tip.csv");
-    let mut rec = Recorder::new(&opts.out, spec.output.tip.is_some())
+    let schedule = scene.schedule(info);
+    let scheduled: Vec<&str> = schedule.iter().map(|s| info.params[s.param].name).collect();
+    let mut rec = Recorder::new(&opts.out, spec.output.tip.is_some(), &scheduled)
         .map_err(|e| io_fail("the tip record", &tip_path, e))?;
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(steps);
@@ -211,12 +225,22 @@ pub fn run<T: Real>(
         if let Some(ts) = &tip_spec
             && let Some(f) = values(setup, &ts.field, t)
         {
-            tip = find_tip(f.view(), ts.level, ts.behind).map(|p| Tip {
-                x: p.x + shifts as f64,
-                ..p
+            tip = find_tip(f.view(), ts.level, ts.behind).map(|p| {
+                let energy = ts
+                    .energy
+                    .as_ref()
+                    .and_then(|name| values(setup, name, t))
+                    .and_then(|e| energy_peak(e.view(), f.view(), ts.level, p.x, ts.near))
+                    .map(|(x, y)| (x + shifts as f64, y));
+                Tip {
+                    x: p.x + shifts as f64,
+                    energy,
+                    ..p
+                }
             });
             if let Some(p) = tip {
-                rec.push(t, p)
+                let values: Vec<f64> = schedule.iter().map(|s| s.value.eval(&[t])).collect();
+                rec.push(t, p, &values)
                     .map_err(|e| io_fail("the tip record", &rec.out.join("tip.csv"), e))?;
             }
         }
@@ -268,8 +292,11 @@ pub fn run<T: Real>(
         }
         Ok(tip)
     };
-    let schedule = scene.schedule(info);
     let window = spec.window.clone();
+    let fill = window
+        .as_ref()
+        .and_then(|w| crate::window::Fill::parse(&w.fill))
+        .unwrap_or(crate::window::Fill::Copy);
     observe(&setup, 0, 0, &mut rec)?;
     for n in 0..steps {
         let t = n as f64 * dt;
@@ -296,7 +323,7 @@ pub fn run<T: Real>(
         if let Some(w) = &window
             && done % w.every == 0
         {
-            shift_left(&mut *setup.model);
+            shift_left(&mut *setup.model, fill);
             shifts += 1;
         }
         // Every step that writes output is checked first, with fresh halos: no

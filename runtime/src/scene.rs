@@ -63,7 +63,7 @@ pub struct WindowSpec {
     /// Steps between shifts.
     pub every: u64,
     /// How the new right-hand column is filled: `copy` (of the column next to it)
-    /// or `initial` (the initial condition, which must then not depend on `i`).
+    /// or `extrapolate` (linearly from the two next to it).
     #[serde(default = "default_fill")]
     pub fill: String,
 }
@@ -163,6 +163,17 @@ pub struct TipSpec {
     /// How far behind the tip (cells) branches are counted.
     #[serde(default = "default_behind")]
     pub behind: f64,
+    /// A derived energy (`E_el`) whose largest value within `near` columns of the tip
+    /// gives the tip's y as chapter 4 measures it (column `y_energy` of tip.csv).
+    #[serde(default)]
+    pub energy: Option<String>,
+    /// Columns each side of the tip searched for the energy peak.
+    #[serde(default = "default_near")]
+    pub near: f64,
+}
+
+fn default_near() -> f64 {
+    10.0
 }
 
 fn default_level() -> f64 {
@@ -453,6 +464,33 @@ impl Scene {
                 "[output",
             ));
         }
+        if let Some(tip) = &s.output.tip
+            && let Some(name) = &tip.energy
+            && !info.derived.iter().any(|d| d.name == name)
+        {
+            let known: Vec<&str> = info
+                .derived
+                .iter()
+                .filter(|d| d.is_energy)
+                .map(|d| d.name)
+                .collect();
+            errors.push(self.whole(
+                &format!(
+                    "tip energy `{name}` is not a derived quantity of `{}` (its energies: {})",
+                    info.name,
+                    known.join(", ")
+                ),
+                "[output",
+            ));
+        }
+        if let Some(tip) = &s.output.tip
+            && !(tip.near >= 0.0)
+        {
+            errors.push(self.whole(
+                "output.tip.near must be a number of columns >= 0",
+                "[output",
+            ));
+        }
         if !(s.output.every > 0.0) {
             errors.push(self.whole("output.every must be positive", "[output]"));
         }
@@ -474,9 +512,9 @@ impl Scene {
             if w.every == 0 {
                 errors.push(self.whole("window.every must be at least one step", "[window]"));
             }
-            if w.fill != "copy" {
+            if crate::window::Fill::parse(&w.fill).is_none() {
                 errors.push(self.whole(
-                    &format!("window.fill is `copy`, not `{}`", w.fill),
+                    &format!("window.fill is `copy` or `extrapolate`, not `{}`", w.fill),
                     "[window]",
                 ));
             }

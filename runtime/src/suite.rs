@@ -29,8 +29,16 @@ pub struct Suite {
     pub title: String,
     #[serde(default)]
     pub pictures: Vec<f64>,
+    /// `speed` (chapter 3: crack speed and shape) or `path` (chapter 4: the path's
+    /// regime, onset, wavelength and amplitude, see [`crate::path`]).
+    #[serde(default = "default_measure")]
+    pub measure: String,
     #[serde(rename = "case")]
     pub cases: Vec<Case>,
+}
+
+fn default_measure() -> String {
+    "speed".into()
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -40,6 +48,10 @@ pub struct Case {
     pub label: String,
     pub speed: Option<f64>,
     pub shape: Option<String>,
+    /// What the source reports for the path, in words (chapter 4).
+    pub reported: Option<String>,
+    /// The scheduled parameter whose value at the onset is reported (`gamma`).
+    pub param: Option<String>,
 }
 
 impl Suite {
@@ -54,12 +66,17 @@ impl Suite {
 #[derive(Debug, Clone)]
 pub struct Measured {
     pub track: Vec<(f64, f64, f64, usize)>,
+    /// Every column of tip.csv by its header name (`x_energy`, `gamma`), empty
+    /// cells as NaN.
+    pub columns: std::collections::BTreeMap<String, Vec<f64>>,
     pub speed: Option<f64>,
     pub status: String,
     pub wall_seconds: f64,
     pub cell_updates_per_second: f64,
     /// Grid width, and whether a moving window ran (then there is no far edge).
     pub nx: f64,
+    /// Grid height in cells.
+    pub ny: f64,
     pub dx: f64,
     pub window: bool,
 }
@@ -71,10 +88,32 @@ pub fn read_case(dir: &Path) -> Result<Measured, String> {
         .lines()
         .skip(1)
         .filter_map(|l| {
-            let v: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            let v: Vec<f64> = l
+                .split(',')
+                .take(4)
+                .filter_map(|x| x.parse().ok())
+                .collect();
             (v.len() >= 4).then(|| (v[0], v[1], v[2], v[3] as usize))
         })
         .collect();
+    let mut columns = std::collections::BTreeMap::new();
+    let mut lines = tip.lines();
+    let names: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    for l in lines {
+        for (k, cell) in l.split(',').enumerate() {
+            if let Some(name) = names.get(k) {
+                columns
+                    .entry(name.clone())
+                    .or_insert_with(Vec::new)
+                    .push(cell.trim().parse().unwrap_or(f64::NAN));
+            }
+        }
+    }
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("summary.json"))
             .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?,
@@ -82,11 +121,13 @@ pub fn read_case(dir: &Path) -> Result<Measured, String> {
     .map_err(|e| format!("{}: {e}", dir.join("summary.json").display()))?;
     Ok(Measured {
         track,
+        columns,
         speed: summary["crack_speed"].as_f64(),
         status: summary["status"].as_str().unwrap_or("?").to_string(),
         wall_seconds: summary["wall_seconds"].as_f64().unwrap_or(0.0),
         cell_updates_per_second: summary["cell_updates_per_second"].as_f64().unwrap_or(0.0),
         nx: summary["nx"].as_f64().unwrap_or(f64::INFINITY),
+        ny: summary["ny"].as_f64().unwrap_or(0.0),
         // Older summaries lack dx; the chapter-3 and -4 grids have 0.2.
         dx: summary["dx"].as_f64().unwrap_or(0.2),
         window: summary["window_shifts"].as_u64().unwrap_or(0) > 0,
@@ -122,6 +163,9 @@ pub fn shape(track: &[(f64, f64, f64, usize)], x_edge: f64) -> &'static str {
 
 /// Writes `table.md`, `tip_x.svg` and downscaled pictures for finished cases.
 pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Result<String, String> {
+    if suite.measure == "path" {
+        return crate::path::report(suite, out, results, command);
+    }
     std::fs::create_dir_all(results)
         .map_err(|e| format!("cannot create {}: {e}", results.display()))?;
     let mut md = String::new();
@@ -259,7 +303,7 @@ pub fn case_dir(case: &Case) -> String {
 }
 
 /// Averages `k x k` blocks, for pictures of a readable size.
-fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
+pub fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
     let (ny, nx) = a.dim();
     ndarray::Array2::from_shape_fn((ny / k, nx / k), |(j, i)| {
         let mut s = 0.0;

@@ -15,6 +15,9 @@ pub struct Tip {
     pub y: f64,
     /// Separate broken runs along the column `behind` cells behind the tip.
     pub branches: usize,
+    /// Column and row of the largest elastic energy near the tip (chapter 4 reports
+    /// this row as the tip's y), if the scene asks for it; see [`energy_peak`].
+    pub energy: Option<(f64, f64)>,
 }
 
 /// The tip of the region where `field < level`, or `None` if nothing is broken.
@@ -63,7 +66,55 @@ pub fn find_tip(field: ArrayView2<'_, f64>, level: f64, behind: f64) -> Option<T
         }
         inside = broken;
     }
-    Some(Tip { x: xt, y, branches })
+    Some(Tip {
+        x: xt,
+        y,
+        branches,
+        energy: None,
+    })
+}
+
+/// The column and row of the largest `energy` (indexed `[j, i]`) over the intact
+/// points (`field >= level`) in the columns within `near` cells of the tip column
+/// `x_tip` (window coordinates), the row refined by a parabola through the rows
+/// beside it: where the stress concentrates, which is where the crack goes next.
+/// Broken points are left out: their strain is the crack's opening, which carries
+/// no stress. `None` if no intact point lies in those columns.
+pub fn energy_peak(
+    energy: ArrayView2<'_, f64>,
+    field: ArrayView2<'_, f64>,
+    level: f64,
+    x_tip: f64,
+    near: f64,
+) -> Option<(f64, f64)> {
+    let (ny, nx) = energy.dim();
+    if x_tip + near < 0.0 || x_tip - near > nx as f64 - 1.0 {
+        return None;
+    }
+    let lo = (x_tip - near).floor().max(0.0) as usize;
+    let hi = ((x_tip + near).ceil().max(0.0) as usize).min(nx.saturating_sub(1));
+    if lo > hi || ny == 0 {
+        return None;
+    }
+    let mut best: Option<(usize, usize, f64)> = None;
+    for j in 0..ny {
+        for i in lo..=hi {
+            let e = energy[[j, i]];
+            if field[[j, i]] >= level && e.is_finite() && best.is_none_or(|b| e > b.2) {
+                best = Some((j, i, e));
+            }
+        }
+    }
+    let (j, i, e) = best?;
+    let mut y = j as f64;
+    if j > 0 && j + 1 < ny {
+        let (a, c) = (energy[[j - 1, i]], energy[[j + 1, i]]);
+        let curvature = a - 2.0 * e + c;
+        if curvature < 0.0 {
+            y += (0.5 * (a - c) / curvature).clamp(-0.5, 0.5);
+        }
+    }
+    Some((i as f64, y))
 }
 
 /// A straight line fitted to the tip's x against time.
@@ -163,6 +214,25 @@ mod tests {
         }
         assert_eq!(find_tip(f.view(), 0.5, 20.0).unwrap().branches, 2);
         assert!(find_tip(Array2::from_elem((5, 5), 1.0).view(), 0.5, 1.0).is_none());
+    }
+
+    #[test]
+    fn the_energy_peak_is_found_between_rows() {
+        // a ridge along x whose profile in y is a parabola peaking at y = 12.3
+        let e = Array2::from_shape_fn((30, 40), |(j, _)| 5.0 - (j as f64 - 12.3).powi(2));
+        let intact = Array2::from_elem((30, 40), 1.0);
+        let (_, y) = energy_peak(e.view(), intact.view(), 0.5, 20.0, 5.0).unwrap();
+        assert!((y - 12.3).abs() < 1e-9, "{y}");
+        assert!(energy_peak(e.view(), intact.view(), 0.5, -50.0, 5.0).is_none());
+        // broken points are skipped, however large their energy
+        let mut broken = intact.clone();
+        let mut big = e.clone();
+        for i in 0..40 {
+            broken[[20, i]] = 0.0;
+            big[[20, i]] = 1e9;
+        }
+        let (_, y) = energy_peak(big.view(), broken.view(), 0.5, 20.0, 5.0).unwrap();
+        assert!((y - 12.3).abs() < 1e-9, "{y}");
     }
 
     #[test]

@@ -5,10 +5,35 @@
 use crate::model::{Model, SlotKind};
 use crate::real::Real;
 
+/// How the column entering on the right is filled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fill {
+    /// A copy of the column next to it.
+    Copy,
+    /// The column next to it plus the difference between the two columns before
+    /// that: a displacement that grows along x (a thermally strained strip) enters
+    /// with the strain of the material inside rather than none. The difference is
+    /// taken one column in from the old edge on purpose: extrapolating from the edge
+    /// column itself doubles whatever the edge carries at every shift, and the free
+    /// edge's own deviation then grows without bound (measured: a blow-up within 30
+    /// shifts at the undamped centre of the chapter-4 strip).
+    Extrapolate,
+}
+
+impl Fill {
+    pub fn parse(text: &str) -> Option<Fill> {
+        match text {
+            "copy" => Some(Fill::Copy),
+            "extrapolate" => Some(Fill::Extrapolate),
+            _ => None,
+        }
+    }
+}
+
 /// Moves every state and velocity slot one column left: column `i` takes column
-/// `i + 1`, the halo included; the new last column (and the right halo) copies the
-/// column before it, material like what was there. Column 0's old values leave.
-pub fn shift_left<T: Real>(model: &mut dyn Model<T>) {
+/// `i + 1`, the halo included; the new last column (and the right halo) is filled
+/// by `fill` from the columns before it. Column 0's old values leave.
+pub fn shift_left<T: Real>(model: &mut dyn Model<T>, fill: Fill) {
     let kinds: Vec<SlotKind> = model.info().slots.iter().map(|s| s.kind).collect();
     for (k, kind) in kinds.into_iter().enumerate() {
         if kind == SlotKind::Input {
@@ -22,9 +47,14 @@ pub fn shift_left<T: Real>(model: &mut dyn Model<T>) {
                 let v = f.get(i + 1, j);
                 f.set(i, j, v);
             }
-            // the entering column: a copy of its neighbour
-            let v = f.get(nx - 2, j);
+            // the entering column and the halo beyond it
+            let b = f.get(nx - 2, j);
+            let step = f.get(nx - 3, j) - f.get(nx - 4, j);
             for i in nx - 1..nx + h {
+                let v = match fill {
+                    Fill::Copy => b,
+                    Fill::Extrapolate => b + step * T::lit((i - (nx - 2)) as f64),
+                };
                 f.set(i, j, v);
             }
         }

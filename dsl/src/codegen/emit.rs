@@ -288,6 +288,9 @@ impl<'a> Emitter<'a> {
                     }
                     // `ln` is the natural logarithm of `Float` (its `log` takes a base).
                     Func::Log => quote! { #a.ln() },
+                    Func::Step => {
+                        quote! { (if #a >= T::lit(0.0) { T::lit(1.0) } else { T::lit(0.0) }) }
+                    }
                     _ => {
                         let m = ident(f.name());
                         quote! { #a.#m() }

@@ -1,0 +1,410 @@
+//! The path a crack leaves in the strip (chapter 4): its regime (straight or
+//! oscillating), where the oscillation sets in, its wavelength and amplitude, and
+//! whether the tip turned back.
+//!
+//! The method, on a track of tip positions `(t, x, y)` in material coordinates:
+//! - samples before the tip has moved 5 cells are start-up and dropped;
+//! - the *centre* is the median y over the first fifth of the rest;
+//! - *turning points* are found with a hysteresis of [`HYSTERESIS`] cells: a
+//!   running maximum becomes a peak once y has fallen that far below it, then a
+//!   running minimum becomes a trough once y has risen that far above it, and so
+//!   on; smaller wiggles are noise;
+//! - the *onset* is the first sample more than [`HYSTERESIS`] cells off the centre;
+//! - *straight*: no onset; *oscillating*: four or more turning points; else *other*;
+//! - over the second half of the turning points (the steady part), the
+//!   *wavelength* is the mean x distance from a peak to the next peak (and trough to
+//!   trough), the *amplitude* half the mean height from a peak to the trough next to
+//!   it, and the *y range* the lowest trough to the highest peak;
+//! - the tip *turns back* where x falls more than 5 cells below the largest x seen
+//!   so far (the energy peak's x, which can move back where the phase-field tip,
+//!   the rightmost broken point, cannot).
+
+/// Cells y must move back from an extremum before it counts as a turning point.
+pub const HYSTERESIS: f64 = 2.0;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathSummary {
+    pub regime: &'static str,
+    pub centre: f64,
+    /// `(t, x)` where the path first leaves the centre.
+    pub onset: Option<(f64, f64)>,
+    pub turning_points: Vec<(f64, f64)>,
+    pub wavelength: Option<f64>,
+    pub amplitude: Option<f64>,
+    pub y_range: Option<(f64, f64)>,
+    /// x where the tip turned back, and how far back it went.
+    pub turn_back: Option<(f64, f64)>,
+}
+
+/// Analyses a track of `(t, x, y)` samples (see the module documentation).
+pub fn analyse(track: &[(f64, f64, f64)]) -> Option<PathSummary> {
+    let x0 = track.first()?.1;
+    let moving: Vec<(f64, f64, f64)> = track
+        .iter()
+        .copied()
+        .skip_while(|p| p.1 < x0 + 5.0)
+        .collect();
+    if moving.len() < 5 {
+        return None;
+    }
+    let mut head: Vec<f64> = moving[..moving.len().div_ceil(5)]
+        .iter()
+        .map(|p| p.2)
+        .collect();
+    head.sort_by(f64::total_cmp);
+    let centre = head[head.len() / 2];
+    let onset = moving
+        .iter()
+        .find(|p| (p.2 - centre).abs() > HYSTERESIS)
+        .map(|p| (p.0, p.1));
+    let turning_points = turning_points(&moving);
+    let regime = if onset.is_none() {
+        "straight"
+    } else if turning_points.len() >= 4 {
+        "oscillating"
+    } else {
+        "other"
+    };
+    let steady = &turning_points[turning_points.len() / 2..];
+    let (wavelength, amplitude, y_range) = if steady.len() >= 3 {
+        let gaps: Vec<f64> = steady.windows(3).map(|w| w[2].0 - w[0].0).collect();
+        let heights: Vec<f64> = steady.windows(2).map(|w| (w[1].1 - w[0].1).abs()).collect();
+        let lo = steady.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        let hi = steady.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        (
+            Some(mean(&gaps)),
+            Some(0.5 * mean(&heights)),
+            Some((lo, hi)),
+        )
+    } else {
+        (None, None, None)
+    };
+    Some(PathSummary {
+        regime,
+        centre,
+        onset,
+        turning_points,
+        wavelength,
+        amplitude,
+        y_range,
+        turn_back: turn_back(track),
+    })
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Alternating peaks and troughs `(x, y)`, by the hysteresis rule.
+fn turning_points(track: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    // +1 while looking for a peak, -1 for a trough, 0 before the first move.
+    let mut dir = 0i8;
+    let (mut ext_x, mut ext_y) = (track[0].1, track[0].2);
+    let (mut lo, mut hi) = ((track[0].1, track[0].2), (track[0].1, track[0].2));
+    for p in &track[1..] {
+        let (x, y) = (p.1, p.2);
+        match dir {
+            0 => {
+                if y > hi.1 {
+                    hi = (x, y);
+                }
+                if y < lo.1 {
+                    lo = (x, y);
+                }
+                if hi.1 - y > HYSTERESIS {
+                    out.push(hi);
+                    dir = -1;
+                    (ext_x, ext_y) = (x, y);
+                } else if y - lo.1 > HYSTERESIS {
+                    out.push(lo);
+                    dir = 1;
+                    (ext_x, ext_y) = (x, y);
+                }
+            }
+            1 => {
+                if y > ext_y {
+                    (ext_x, ext_y) = (x, y);
+                } else if ext_y - y > HYSTERESIS {
+                    out.push((ext_x, ext_y));
+                    dir = -1;
+                    (ext_x, ext_y) = (x, y);
+                }
+            }
+            _ => {
+                if y < ext_y {
+                    (ext_x, ext_y) = (x, y);
+                } else if y - ext_y > HYSTERESIS {
+                    out.push((ext_x, ext_y));
+                    dir = 1;
+                    (ext_x, ext_y) = (x, y);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn turn_back(track: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    let mut best = f64::MIN;
+    let mut found: Option<(f64, f64)> = None;
+    for p in track {
+        if p.1 > best {
+            if found.is_some() {
+                break;
+            }
+            best = p.1;
+        } else if best - p.1 > 5.0 {
+            let back = best - p.1;
+            found = Some(match found {
+                Some((x, b)) => (x, b.max(back)),
+                None => (best, back),
+            });
+        }
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, f64)> {
+        (0..2000)
+            .map(|k| {
+                let t = k as f64;
+                let x = 300.0 + 0.5 * t;
+                (t, x, f(x))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_straight_path_is_straight() {
+        let s = analyse(&track(|x| 100.8 + 0.3 * (x / 7.0).sin())).unwrap();
+        assert_eq!(s.regime, "straight");
+        assert!(s.onset.is_none());
+        assert!((s.centre - 100.8).abs() < 0.31);
+    }
+
+    #[test]
+    fn a_growing_oscillation_gives_its_onset_wavelength_and_amplitude() {
+        // straight to x = 620, then a sine of wavelength 60 whose amplitude grows to
+        // 15 over 200 cells
+        let s = analyse(&track(|x| {
+            let a = (15.0 * (x - 620.0) / 200.0).clamp(0.0, 15.0);
+            100.0 + a * (2.0 * std::f64::consts::PI * (x - 620.0) / 60.0).sin()
+        }))
+        .unwrap();
+        assert_eq!(s.regime, "oscillating");
+        let (_, x_on) = s.onset.unwrap();
+        // |y - 100| first exceeds 2 within the first quarter wave past x = 620 once
+        // the amplitude has grown enough: a few tens of cells after the start.
+        assert!(x_on > 620.0 && x_on < 680.0, "onset at {x_on}");
+        assert!((s.wavelength.unwrap() - 60.0).abs() < 1.0, "{s:?}");
+        assert!((s.amplitude.unwrap() - 15.0).abs() < 0.5, "{s:?}");
+        let (lo, hi) = s.y_range.unwrap();
+        assert!((lo - 85.0).abs() < 0.5 && (hi - 115.0).abs() < 0.5);
+        assert!(s.turn_back.is_none());
+    }
+
+    #[test]
+    fn a_tip_that_goes_back_is_seen() {
+        let mut t = track(|_| 100.0);
+        for p in t.iter_mut().skip(1000).take(40) {
+            p.1 -= 20.0 * ((p.0 - 1000.0) / 40.0 * std::f64::consts::PI).sin();
+        }
+        let (x, back) = analyse(&t).unwrap().turn_back.unwrap();
+        // 20 cells back against a tip that kept moving at 0.5 per sample: about 11 net
+        assert!((x - 800.0).abs() < 1.0 && back > 10.0, "{x} {back}");
+    }
+}
+
+/// The chapter-4 report of a suite (`measure = "path"`): `table.md` with each
+/// case's regime, onset, wavelength and amplitude beside what the source reports,
+/// and per case the path at equal scale on both axes and stretched in y.
+pub fn report(
+    suite: &crate::suite::Suite,
+    out: &std::path::Path,
+    results: &std::path::Path,
+    command: &str,
+) -> Result<String, String> {
+    use crate::suite::{case_dir, downscale, read_case};
+    use crate::svg::{Plot, Series};
+    use std::fmt::Write;
+    std::fs::create_dir_all(results)
+        .map_err(|e| format!("cannot create {}: {e}", results.display()))?;
+    let mut md = String::new();
+    let _ = writeln!(md, "### {}\n", suite.title);
+    let _ = writeln!(
+        md,
+        "Produced by `{command}`. Positions in grid units, x in material coordinates (window x plus the columns shifted), y of the tip as the row of largest elastic energy near it; method in `runtime/src/path.rs`.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| case | reported | measured regime | onset (t, x, param) | wavelength | amplitude | y range | centre y | turns back | run |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut pictures = String::new();
+    for case in &suite.cases {
+        let name = case_dir(case);
+        let dir = out.join(&name);
+        let m = match read_case(&dir) {
+            Ok(m) => m,
+            Err(e) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | not run ({e}) | | | | | | | |",
+                    case.label,
+                    case.reported.as_deref().unwrap_or("")
+                );
+                continue;
+            }
+        };
+        let col = |n: &str| m.columns.get(n).cloned().unwrap_or_default();
+        let (ys, xe) = (col("y_energy"), col("x_energy"));
+        let points: Vec<(f64, f64, f64)> = m
+            .track
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let y = ys.get(k).copied().filter(|v| v.is_finite()).unwrap_or(p.2);
+                (p.0, p.1, y)
+            })
+            .collect();
+        let energy_x: Vec<(f64, f64, f64)> = m
+            .track
+            .iter()
+            .enumerate()
+            .filter_map(|(k, p)| xe.get(k).filter(|v| v.is_finite()).map(|&x| (p.0, x, p.2)))
+            .collect();
+        let summary = analyse(&points);
+        let param = case.param.as_deref().map(|n| (n, col(n)));
+        let f1 = |v: Option<f64>| v.map_or("".to_string(), |v| format!("{v:.1}"));
+        let cells = match &summary {
+            None => vec![
+                "tip did not move".to_string(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ],
+            Some(s) => {
+                let onset = s.onset.map_or("none".to_string(), |(t, x)| {
+                    let p = param.as_ref().and_then(|(n, v)| {
+                        let k = m.track.iter().position(|q| q.0 >= t)?;
+                        v.get(k).map(|g| format!(", {n} = {g:.0}"))
+                    });
+                    format!("t = {t:.0}, x = {x:.0}{}", p.unwrap_or_default())
+                });
+                let back = turn_back(&energy_x).or(s.turn_back);
+                vec![
+                    s.regime.to_string(),
+                    onset,
+                    f1(s.wavelength),
+                    f1(s.amplitude),
+                    s.y_range
+                        .map_or(String::new(), |(a, b)| format!("{a:.1} .. {b:.1}")),
+                    format!("{:.2}", s.centre),
+                    back.map_or("no".to_string(), |(x, b)| {
+                        format!("at x = {x:.0}, {b:.0} cells")
+                    }),
+                ]
+            }
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {}, {:.0} s, {:.2e} cell-updates/s |",
+            case.label,
+            case.reported.as_deref().unwrap_or(""),
+            cells.join(" | "),
+            m.status,
+            m.wall_seconds,
+            m.cell_updates_per_second
+        );
+        // The path, at equal scale and stretched.
+        let path: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
+        if path.len() >= 2 {
+            let (x0, x1) = path
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            let span = (x1 - x0).max(1.0);
+            let width = 1400.0;
+            let ny = m.ny.max(1.0);
+            let equal_height = 95.0 + ny * (width - 90.0) / span;
+            let series = |label: &str| {
+                vec![Series {
+                    label: label.to_string(),
+                    points: path.clone(),
+                    dashed: false,
+                    colour: 0,
+                }]
+            };
+            let equal = Plot {
+                title: format!("{}: crack path, equal scale", case.label),
+                x_label: "x (material, grid units)".into(),
+                y_label: "y".into(),
+                series: series("tip"),
+                x_range: Some((x0, x0 + span)),
+                y_range: Some((0.0, ny)),
+                width,
+                height: equal_height.clamp(150.0, 1400.0),
+            };
+            let (ylo, yhi) = path
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+            let mid = 0.5 * (ylo + yhi);
+            let half = (0.5 * (yhi - ylo)).max(5.0) * 1.2;
+            let stretched = Plot {
+                title: format!("{}: crack path, y stretched", case.label),
+                x_label: "x (material, grid units)".into(),
+                y_label: "y".into(),
+                series: series("tip"),
+                x_range: Some((x0, x0 + span)),
+                y_range: Some((mid - half, mid + half)),
+                width: 900.0,
+                height: 320.0,
+            };
+            for (suffix, plot) in [("path_equal", equal), ("path_stretched", stretched)] {
+                let file = format!("{name}_{suffix}.svg");
+                std::fs::write(results.join(&file), plot.render())
+                    .map_err(|e| format!("{file}: {e}"))?;
+            }
+            let _ = writeln!(
+                pictures,
+                "\n{}: {}\n\n![path, equal scale]({name}_path_equal.svg)\n\n![path, stretched]({name}_path_stretched.svg)",
+                case.label,
+                case.reported.as_deref().unwrap_or("")
+            );
+        }
+        let mut row = Vec::new();
+        for &t in &suite.pictures {
+            let npy = dir.join(format!("phi_t{t}.npy"));
+            if let Ok(a) = crate::output::read_npy(&npy) {
+                let small = downscale(&a, 2);
+                let file = format!("{name}_phi_t{t}.png");
+                crate::output::write_png(&results.join(&file), small.view(), 0.0, 1.0, 1)
+                    .map_err(|e| format!("{file}: {e}"))?;
+                row.push(format!("![{} t = {t}]({file})", case.label));
+            }
+        }
+        if !row.is_empty() {
+            let _ = writeln!(
+                pictures,
+                "\nThe window at t = {}:\n\n{}",
+                suite
+                    .pictures
+                    .iter()
+                    .map(|t| t.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                row.join(" ")
+            );
+        }
+    }
+    let _ = writeln!(md, "{pictures}");
+    std::fs::write(results.join("table.md"), &md).map_err(|e| format!("table.md: {e}"))?;
+    Ok(md)
+}

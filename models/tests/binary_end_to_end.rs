@@ -45,12 +45,19 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
         .expect("the binary runs");
     assert!(status.success(), "stagger run failed: {status}");
 
-    // tip.csv: a header, then t, x_tip, y_tip, branches per output interval
+    // tip.csv: a header, then t, x_tip, y_tip, branches per output interval (the
+    // energy columns stay empty: this scene does not ask for them)
     let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
     let mut lines = tip.lines();
-    assert_eq!(lines.next(), Some("t,x_tip,y_tip,branches"));
+    assert_eq!(
+        lines.next(),
+        Some("t,x_tip,y_tip,branches,x_energy,y_energy")
+    );
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .map(|l| {
+            assert!(l.ends_with(",,"), "energy columns of `{l}` are not empty");
+            l.split(',').take(4).map(|v| v.parse().unwrap()).collect()
+        })
         .collect();
     assert!(rows.len() >= 10, "only {} tip samples", rows.len());
     assert!(
@@ -160,4 +167,80 @@ fn an_end_time_that_is_not_finite_is_refused() {
         "t_end = inf",
         &["t_end must be a finite time"],
     );
+}
+
+#[test]
+fn free_is_refused_for_a_field_without_a_stress() {
+    check_refuses(
+        "free_phi.toml",
+        "phi = { left = \"mirror_even@cell\", right = \"zero_flux\", bottom = \"zero_flux\", top = \"zero_flux\" }",
+        "phi = \"free\"",
+        &["`phi` is `free`", "no stress", "`u`"],
+    );
+}
+
+/// The chapter-4 scene shortened: a 120 x 61 strip, the window moving every 1000
+/// steps (half the document's interval; every 200 steps, faster than the free
+/// right edge settles after each shift, is unstable), to t = 20. Checks the window, the scheduled gamma beside the tip, and the
+/// energy-peak columns.
+#[test]
+fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
+    let dir = std::env::temp_dir().join(format!("stagger-e2e-ch4-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = include_str!("../scenes/ch4_gamma350.toml")
+        .replace("nx = 400", "nx = 120")
+        .replace("ny = 201", "ny = 61")
+        .replace("width = 200", "width = 60")
+        .replace("x_front = 200", "x_front = 60")
+        .replace("t_end = 2000", "t_end = 20")
+        .replace("t_hold = 60.0", "t_hold = 5.0")
+        .replace("every = 2000", "every = 1000")
+        .replace("alpha = 1.0", "alpha = 0.1")
+        .replace(
+            "snapshots = [4, 20, 50, 100, 125, 150, 200, 500, 1000, 2000]",
+            "snapshots = [20]",
+        );
+    let scene = dir.join("ch4_short.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let status = Command::new(env!("CARGO_BIN_EXE_stagger"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .status()
+        .expect("the binary runs");
+    assert!(status.success(), "stagger run failed: {status}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "finished");
+    // 10000 steps, one shift every 1000
+    assert_eq!(summary["window_shifts"].as_u64(), Some(10));
+    let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
+    let mut lines = tip.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,x_tip,y_tip,branches,x_energy,y_energy,gamma")
+    );
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!(v.iter().all(|x| x.is_finite()), "{l}");
+        // gamma follows its schedule, 350 min(t / 20, 1)
+        let expected = 350.0 * (v[0] / 20.0).min(1.0);
+        assert!(
+            (v[6] - expected).abs() < 1e-9,
+            "gamma {} at t = {}",
+            v[6],
+            v[0]
+        );
+        // the energy peak is near the tip (within `near` = 10 cells)
+        assert!(
+            (v[4] - v[1]).abs() <= 11.0 && (v[5] - v[2]).abs() <= 11.0,
+            "{l}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

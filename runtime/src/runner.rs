@@ -230,7 +230,9 @@ pub fn run<T: Real>(
                     .energy
                     .as_ref()
                     .and_then(|name| values(setup, name, t))
-                    .and_then(|e| energy_peak(e.view(), f.view(), ts.level, p.x, ts.near))
+                    .and_then(|e| {
+                        energy_peak(e.view(), f.view(), ts.level, p.x, Some(p.y), ts.near)
+                    })
                     .map(|(x, y)| (x + shifts as f64, y));
                 Tip {
                     x: p.x + shifts as f64,

@@ -167,7 +167,7 @@ pub struct TipSpec {
     /// gives the tip's y as chapter 4 measures it (column `y_energy` of tip.csv).
     #[serde(default)]
     pub energy: Option<String>,
-    /// Columns each side of the tip searched for the energy peak.
+    /// Cells each side of the tip (in x and in y) searched for the energy peak.
     #[serde(default = "default_near")]
     pub near: f64,
 }

@@ -75,8 +75,8 @@ pub fn find_tip(field: ArrayView2<'_, f64>, level: f64, behind: f64) -> Option<T
 }
 
 /// The column and row of the largest `energy` (indexed `[j, i]`) over the intact
-/// points (`field >= level`) in the columns within `near` cells of the tip column
-/// `x_tip` (window coordinates), the row refined by a parabola through the rows
+/// points (`field >= level`) within `near` cells of the tip (`x_tip`, and `y_tip`
+/// if given; window coordinates), the row refined by a parabola through the rows
 /// beside it: where the stress concentrates, which is where the crack goes next.
 /// Broken points are left out: their strain is the crack's opening, which carries
 /// no stress. `None` if no intact point lies in those columns.
@@ -85,6 +85,7 @@ pub fn energy_peak(
     field: ArrayView2<'_, f64>,
     level: f64,
     x_tip: f64,
+    y_tip: Option<f64>,
     near: f64,
 ) -> Option<(f64, f64)> {
     let (ny, nx) = energy.dim();
@@ -97,7 +98,15 @@ pub fn energy_peak(
         return None;
     }
     let mut best: Option<(usize, usize, f64)> = None;
-    for j in 0..ny {
+    let rows = match y_tip {
+        Some(y) => {
+            let lo = (y - near).floor().max(0.0) as usize;
+            let hi = ((y + near).ceil().max(0.0) as usize).min(ny - 1);
+            lo..hi + 1
+        }
+        None => 0..ny,
+    };
+    for j in rows {
         for i in lo..=hi {
             let e = energy[[j, i]];
             if field[[j, i]] >= level && e.is_finite() && best.is_none_or(|b| e > b.2) {
@@ -221,9 +230,9 @@ mod tests {
         // a ridge along x whose profile in y is a parabola peaking at y = 12.3
         let e = Array2::from_shape_fn((30, 40), |(j, _)| 5.0 - (j as f64 - 12.3).powi(2));
         let intact = Array2::from_elem((30, 40), 1.0);
-        let (_, y) = energy_peak(e.view(), intact.view(), 0.5, 20.0, 5.0).unwrap();
+        let (_, y) = energy_peak(e.view(), intact.view(), 0.5, 20.0, None, 5.0).unwrap();
         assert!((y - 12.3).abs() < 1e-9, "{y}");
-        assert!(energy_peak(e.view(), intact.view(), 0.5, -50.0, 5.0).is_none());
+        assert!(energy_peak(e.view(), intact.view(), 0.5, -50.0, None, 5.0).is_none());
         // broken points are skipped, however large their energy
         let mut broken = intact.clone();
         let mut big = e.clone();
@@ -231,7 +240,7 @@ mod tests {
             broken[[20, i]] = 0.0;
             big[[20, i]] = 1e9;
         }
-        let (_, y) = energy_peak(big.view(), broken.view(), 0.5, 20.0, 5.0).unwrap();
+        let (_, y) = energy_peak(big.view(), broken.view(), 0.5, 20.0, Some(14.0), 5.0).unwrap();
         assert!((y - 12.3).abs() < 1e-9, "{y}");
     }
 

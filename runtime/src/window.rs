@@ -31,14 +31,23 @@ impl Fill {
 }
 
 /// Moves every state and velocity slot one column left: column `i` takes column
-/// `i + 1`, the halo included; the new last column (and the right halo) is filled
-/// by `fill` from the columns before it. Column 0's old values leave.
+/// `i + 1`, the halo included; the new last column (and the right halo) of a
+/// displacement is filled by `fill` from the columns before it, of every other slot
+/// by a copy. Column 0's old values leave.
 pub fn shift_left<T: Real>(model: &mut dyn Model<T>, fill: Fill) {
-    let kinds: Vec<SlotKind> = model.info().slots.iter().map(|s| s.kind).collect();
-    for (k, kind) in kinds.into_iter().enumerate() {
-        if kind == SlotKind::Input {
+    let slots = model.info().slots;
+    for (k, slot) in slots.iter().enumerate() {
+        if slot.kind == SlotKind::Input {
             continue;
         }
+        // Only a displacement (the state of a field with a velocity) carries a
+        // strain in its gradient; velocities and first-order fields (phi, which must
+        // stay in its range) enter as copies whatever the fill.
+        let displacement = slot.kind == SlotKind::State
+            && slots
+                .iter()
+                .any(|s| s.kind == SlotKind::Velocity && s.field == slot.field);
+        let fill = if displacement { fill } else { Fill::Copy };
         let Some(f) = model.slot_mut(k) else { continue };
         let h = f.halo() as isize;
         let (nx, ny) = (f.nx() as isize, f.ny() as isize);

@@ -22,5 +22,6 @@ pub fn entries() -> Vec<ModelEntry> {
         build_f32: fracture::build::<f32>,
         ir: fracture::IR,
         check: Some(stability::check_scene),
+        stability: Some(stability::report),
     }]
 }

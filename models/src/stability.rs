@@ -95,3 +95,25 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
         l.elastic, l.diffusion
     )])
 }
+
+/// After a run: the time step used against every limit, the reaction term's at the
+/// largest energy density of intact material the run saw (`energy`).
+pub fn report(scene: &Scene, energy: f64) -> String {
+    let g = &scene.spec.grid;
+    let dt = *scene.spec.time.dt.get_ref();
+    let (lambda, mu, d, ec) = (
+        param(scene, "lambda"),
+        param(scene, "mu"),
+        param(scene, "D"),
+        param(scene, "Ec"),
+    );
+    let l = limits(lambda, mu, d, ec, g.dx, g.dy, energy);
+    let binding = l.elastic.min(l.diffusion).min(l.phase_field);
+    format!(
+        "dt = {dt}; limits: elastic waves {:.4}, phase-field diffusion {:.4}, diffusion with the reaction term at the largest intact energy density seen (E = {energy:.3}) {:.4}; dt is {:.0}% of the smallest",
+        l.elastic,
+        l.diffusion,
+        l.phase_field,
+        100.0 * dt / binding
+    )
+}

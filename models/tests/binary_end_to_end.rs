@@ -51,11 +51,11 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     let mut lines = tip.lines();
     assert_eq!(
         lines.next(),
-        Some("t,x_tip,y_tip,branches,x_energy,y_energy")
+        Some("t,x_tip,y_tip,branches,x_energy,y_energy,energy")
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| {
-            assert!(l.ends_with(",,"), "energy columns of `{l}` are not empty");
+            assert!(l.ends_with(",,,"), "energy columns of `{l}` are not empty");
             l.split(',').take(4).map(|v| v.parse().unwrap()).collect()
         })
         .collect();
@@ -223,7 +223,7 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
     let mut lines = tip.lines();
     assert_eq!(
         lines.next(),
-        Some("t,x_tip,y_tip,branches,x_energy,y_energy,gamma")
+        Some("t,x_tip,y_tip,branches,x_energy,y_energy,energy,gamma")
     );
     for l in lines {
         let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
@@ -231,9 +231,9 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
         // gamma follows its schedule, 350 min(t / 20, 1)
         let expected = 350.0 * (v[0] / 20.0).min(1.0);
         assert!(
-            (v[6] - expected).abs() < 1e-9,
+            (v[7] - expected).abs() < 1e-9,
             "gamma {} at t = {}",
-            v[6],
+            v[7],
             v[0]
         );
         // the energy peak is near the tip (within `near` = 10 cells)

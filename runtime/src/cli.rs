@@ -17,6 +17,9 @@ pub struct ModelEntry {
     /// Model-specific checks of a scene before it runs (a time step past a
     /// stability limit): `Err` explains what is wrong.
     pub check: Option<fn(&Scene) -> Result<Vec<String>, String>>,
+    /// After a run, the time step against the stability limits at the largest
+    /// energy density the run saw (written to `stability.txt`).
+    pub stability: Option<fn(&Scene, f64) -> String>,
 }
 
 #[derive(Parser, Debug)]
@@ -50,9 +53,30 @@ enum Command {
         /// Run even past a stability limit the model reports.
         #[arg(long)]
         force: bool,
-        /// Sets a parameter, overriding the scene: `--set D=0.04` (repeatable).
+        /// Sets a scene constant or a parameter, overriding the scene:
+        /// `--set D=0.04` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
+    },
+    /// Runs a scene once per value of a constant or parameter and prints the
+    /// regime of the crack path, its wavelength and amplitude for each.
+    Scan {
+        scene: PathBuf,
+        /// What to vary and its values: `--vary gamma_max=350,400,450`.
+        #[arg(long, value_name = "NAME=V1,V2,...")]
+        vary: String,
+        /// Where the runs go (default: out/scan_<scene>): one folder per value.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// End time, overriding the scene's.
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// Further fixed settings, as for `run` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Keeps runs that already finished in the output folder.
+        #[arg(long)]
+        reuse: bool,
     },
     /// Runs every case of a suite (one after the other) and writes its report.
     Reproduce {
@@ -169,6 +193,47 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             if failed > 0 { 3 } else { 0 }
         }
+        Command::Scan {
+            scene,
+            vary,
+            out,
+            t_end,
+            set,
+            reuse,
+        } => {
+            let Ok(sets) = parse_sets(&set) else { return 2 };
+            let Some((name, values)) = parse_vary(&vary) else {
+                eprintln!("error: --vary takes NAME=V1,V2,... with numbers, not `{vary}`");
+                return 2;
+            };
+            let stem = scene
+                .file_stem()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("scan_{stem}")));
+            let mut rows = Vec::new();
+            let mut failed = 0;
+            for v in &values {
+                let dir = out.join(format!("{name}_{v}"));
+                let done =
+                    reuse && crate::suite::read_case(&dir).is_ok_and(|m| m.status == "finished");
+                if !done {
+                    let mut all = sets.clone();
+                    all.push((name.clone(), *v));
+                    if run_scene(models, &scene, Some(dir.clone()), t_end, false, false, &all) != 0
+                    {
+                        failed += 1;
+                    }
+                }
+                rows.push(crate::path::scan_row(&name, *v, &dir));
+            }
+            let table = crate::path::scan_table(&rows);
+            print!("{table}");
+            if let Err(e) = std::fs::write(out.join("scan.md"), &table) {
+                eprintln!("error: cannot write {}: {e}", out.join("scan.md").display());
+                return 1;
+            }
+            if failed > 0 { 3 } else { 0 }
+        }
         Command::Report {
             suite,
             out,
@@ -260,6 +325,14 @@ fn default_out(path: &std::path::Path) -> PathBuf {
         .file_stem()
         .map_or("run".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from("out").join(stem.trim_end_matches(".suite"))
+}
+
+/// `NAME=V1,V2,...` from the command line.
+fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
+    let (name, values) = text.split_once('=')?;
+    let values: Option<Vec<f64>> = values.split(',').map(|v| v.trim().parse().ok()).collect();
+    let values = values?;
+    (!values.is_empty() && !name.trim().is_empty()).then(|| (name.trim().to_string(), values))
 }
 
 /// `NAME=VALUE` pairs from the command line.
@@ -366,10 +439,16 @@ fn run_scene(
         Err(code) => return code,
     };
     for (name, value) in set {
+        // A constant of the scene first (schedules and initial conditions read
+        // them), then a parameter of the model.
+        if scene.set_constant(name, *value) {
+            continue;
+        }
         if entry.info.param_index(name).is_none() {
             eprintln!(
-                "error: --set {name}: `{}` has no parameter `{name}`",
-                entry.info.name
+                "error: --set {name}: `{}` has no parameter `{name}` and {} has no constant `{name}`",
+                entry.info.name,
+                path.display()
             );
             return 2;
         }
@@ -429,6 +508,17 @@ fn run_scene(
                 "{}: {} steps to t = {} in {:.1} s ({:.3e} cell-updates/s on {} threads)",
                 s.status, s.steps, s.t_end, s.wall_seconds, s.cell_updates_per_second, s.threads
             );
+            if let (Some(f), Some(e)) = (entry.stability, s.max_energy_intact) {
+                let line = f(&scene, e);
+                eprintln!("stability: {line}");
+                if let Err(err) = std::fs::write(out.join("stability.txt"), line + "\n") {
+                    eprintln!(
+                        "error: cannot write {}: {err}",
+                        out.join("stability.txt").display()
+                    );
+                    return 1;
+                }
+            }
             if let Some(v) = s.crack_speed {
                 eprintln!(
                     "crack speed {v:.4} (fit over t = {:.1}..{:.1})",

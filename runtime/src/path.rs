@@ -324,6 +324,9 @@ pub fn report(
             m.wall_seconds,
             m.cell_updates_per_second
         );
+        if let Ok(line) = std::fs::read_to_string(dir.join("stability.txt")) {
+            let _ = writeln!(pictures, "\n{} stability: {}", case.label, line.trim());
+        }
         // The path, at equal scale and stretched.
         let path: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
         if path.len() >= 2 {
@@ -407,4 +410,55 @@ pub fn report(
     let _ = writeln!(md, "{pictures}");
     std::fs::write(results.join("table.md"), &md).map_err(|e| format!("table.md: {e}"))?;
     Ok(md)
+}
+
+/// One line of a scan: the value, and what its run's path shows (or why not).
+pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
+    let m = match crate::suite::read_case(dir) {
+        Ok(m) => m,
+        Err(e) => return format!("| {name} = {value} | not run ({e}) | | | | | |"),
+    };
+    let ys = m.columns.get("y_energy").cloned().unwrap_or_default();
+    let points: Vec<(f64, f64, f64)> = m
+        .track
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            (
+                p.0,
+                p.1,
+                ys.get(k).copied().filter(|v| v.is_finite()).unwrap_or(p.2),
+            )
+        })
+        .collect();
+    let f1 = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.1}"));
+    match analyse(&points) {
+        None => format!(
+            "| {name} = {value} | tip did not move | | | | | {} |",
+            m.status
+        ),
+        Some(s) => format!(
+            "| {name} = {value} | {} | {} | {} | {} | {} | {} |",
+            s.regime,
+            s.onset
+                .map_or("none".into(), |(t, x)| format!("t = {t:.0}, x = {x:.0}")),
+            f1(s.wavelength),
+            f1(s.amplitude),
+            s.y_range
+                .map_or(String::new(), |(a, b)| format!("{a:.1} .. {b:.1}")),
+            m.status
+        ),
+    }
+}
+
+/// The scan's table, in Markdown.
+pub fn scan_table(rows: &[String]) -> String {
+    let mut out = String::from(
+        "| value | regime | onset | wavelength | amplitude | y range | run |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        out.push_str(r);
+        out.push('\n');
+    }
+    out
 }

@@ -51,6 +51,10 @@ pub struct Summary {
     pub window_shifts: u64,
     pub speed_fit: Option<SpeedFit>,
     pub final_tip: Option<Tip>,
+    /// The largest energy density of intact material at the output times (the
+    /// tip's `energy`, where `phi >= level`): what the reaction term's stability
+    /// limit depends on.
+    pub max_energy_intact: Option<f64>,
 }
 
 /// A run that did not finish; the outputs written so far stay.
@@ -72,6 +76,8 @@ impl std::error::Error for RunFailure {}
 /// or failed part way keeps everything it saw.
 struct Recorder {
     out: PathBuf,
+    /// The largest energy density of intact material seen (with `tip.energy`).
+    max_energy: Option<f64>,
     track: Vec<(f64, Tip)>,
     file: Option<std::io::BufWriter<std::fs::File>>,
 }
@@ -83,7 +89,7 @@ impl Recorder {
         let file = if tracking {
             let mut f = std::io::BufWriter::new(std::fs::File::create(out.join("tip.csv"))?);
             let extra: String = scheduled.iter().map(|n| format!(",{n}")).collect();
-            writeln!(f, "t,x_tip,y_tip,branches,x_energy,y_energy{extra}")?;
+            writeln!(f, "t,x_tip,y_tip,branches,x_energy,y_energy,energy{extra}")?;
             f.flush()?;
             Some(f)
         } else {
@@ -91,6 +97,7 @@ impl Recorder {
         };
         Ok(Recorder {
             out: out.to_path_buf(),
+            max_energy: None,
             track: Vec::new(),
             file,
         })
@@ -99,15 +106,15 @@ impl Recorder {
     fn push(&mut self, t: f64, tip: Tip, scheduled: &[f64]) -> std::io::Result<()> {
         self.track.push((t, tip));
         if let Some(f) = &mut self.file {
-            let (xe, ye) = match tip.energy {
-                Some((x, y)) => (x.to_string(), y.to_string()),
-                None => (String::new(), String::new()),
+            let (xe, ye, e) = match tip.energy {
+                Some((x, y, e)) => (x.to_string(), y.to_string(), e.to_string()),
+                None => (String::new(), String::new(), String::new()),
             };
             let extra: String = scheduled.iter().map(|v| format!(",{v}")).collect();
             writeln!(
                 f,
-                "{},{},{},{},{},{}{extra}",
-                t, tip.x, tip.y, tip.branches, xe, ye
+                "{},{},{},{},{},{},{}{extra}",
+                t, tip.x, tip.y, tip.branches, xe, ye, e
             )?;
             f.flush()?;
         }
@@ -134,7 +141,7 @@ fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
             .unwrap_or_default();
         let snapshot =
             name.contains("_t") && [".png", ".npy", ".vti"].iter().any(|e| name.ends_with(e));
-        if name == "tip.csv" || name == "summary.json" || snapshot {
+        if name == "tip.csv" || name == "summary.json" || name == "stability.txt" || snapshot {
             std::fs::remove_file(&path)?;
         }
     }
@@ -225,15 +232,26 @@ pub fn run<T: Real>(
         if let Some(ts) = &tip_spec
             && let Some(f) = values(setup, &ts.field, t)
         {
+            let energy_field = ts.energy.as_ref().and_then(|name| values(setup, name, t));
+            if let Some(e) = &energy_field {
+                // The largest energy density of intact material, for the stability report.
+                let m = e
+                    .iter()
+                    .zip(f.iter())
+                    .filter(|(_, p)| **p >= ts.level)
+                    .map(|(e, _)| *e)
+                    .fold(f64::MIN, f64::max);
+                if m.is_finite() {
+                    rec.max_energy = Some(rec.max_energy.map_or(m, |o: f64| o.max(m)));
+                }
+            }
             tip = find_tip(f.view(), ts.level, ts.behind).map(|p| {
-                let energy = ts
-                    .energy
+                let energy = energy_field
                     .as_ref()
-                    .and_then(|name| values(setup, name, t))
                     .and_then(|e| {
                         energy_peak(e.view(), f.view(), ts.level, p.x, Some(p.y), ts.near)
                     })
-                    .map(|(x, y)| (x + shifts as f64, y));
+                    .map(|(x, y, e)| (x + shifts as f64, y, e));
                 Tip {
                     x: p.x + shifts as f64,
                     energy,
@@ -416,6 +434,7 @@ pub fn run<T: Real>(
         window_shifts: shifts,
         speed_fit: fit,
         final_tip: rec.track.last().map(|p| p.1),
+        max_energy_intact: rec.max_energy,
     };
     let path = opts.out.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");

@@ -262,6 +262,23 @@ impl Scene {
         })
     }
 
+    /// Overrides a constant of `[constants]`; false if the scene has none of that name.
+    pub fn set_constant(&mut self, name: &str, value: f64) -> bool {
+        let key = self
+            .spec
+            .constants
+            .keys()
+            .find(|k| k.get_ref() == name)
+            .cloned();
+        match key {
+            Some(k) => {
+                self.spec.constants.insert(k, value);
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Overrides (or adds) a parameter value, as `--set` does.
     pub fn set_param(&mut self, name: &str, value: f64) {
         let key = self

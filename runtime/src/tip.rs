@@ -15,9 +15,10 @@ pub struct Tip {
     pub y: f64,
     /// Separate broken runs along the column `behind` cells behind the tip.
     pub branches: usize,
-    /// Column and row of the largest elastic energy near the tip (chapter 4 reports
-    /// this row as the tip's y), if the scene asks for it; see [`energy_peak`].
-    pub energy: Option<(f64, f64)>,
+    /// Column, row and value of the largest elastic energy near the tip (chapter 4
+    /// reports this row as the tip's y), if the scene asks for it; see
+    /// [`energy_peak`].
+    pub energy: Option<(f64, f64, f64)>,
 }
 
 /// The tip of the region where `field < level`, or `None` if nothing is broken.
@@ -74,7 +75,7 @@ pub fn find_tip(field: ArrayView2<'_, f64>, level: f64, behind: f64) -> Option<T
     })
 }
 
-/// The column and row of the largest `energy` (indexed `[j, i]`) over the intact
+/// The column, row and value of the largest `energy` (indexed `[j, i]`) over the intact
 /// points (`field >= level`) within `near` cells of the tip (`x_tip`, and `y_tip`
 /// if given; window coordinates), the row refined by a parabola through the rows
 /// beside it: where the stress concentrates, which is where the crack goes next.
@@ -87,7 +88,7 @@ pub fn energy_peak(
     x_tip: f64,
     y_tip: Option<f64>,
     near: f64,
-) -> Option<(f64, f64)> {
+) -> Option<(f64, f64, f64)> {
     let (ny, nx) = energy.dim();
     if x_tip + near < 0.0 || x_tip - near > nx as f64 - 1.0 {
         return None;
@@ -123,7 +124,7 @@ pub fn energy_peak(
             y += (0.5 * (a - c) / curvature).clamp(-0.5, 0.5);
         }
     }
-    Some((i as f64, y))
+    Some((i as f64, y, e))
 }
 
 /// A straight line fitted to the tip's x against time.
@@ -230,7 +231,7 @@ mod tests {
         // a ridge along x whose profile in y is a parabola peaking at y = 12.3
         let e = Array2::from_shape_fn((30, 40), |(j, _)| 5.0 - (j as f64 - 12.3).powi(2));
         let intact = Array2::from_elem((30, 40), 1.0);
-        let (_, y) = energy_peak(e.view(), intact.view(), 0.5, 20.0, None, 5.0).unwrap();
+        let (_, y, _) = energy_peak(e.view(), intact.view(), 0.5, 20.0, None, 5.0).unwrap();
         assert!((y - 12.3).abs() < 1e-9, "{y}");
         assert!(energy_peak(e.view(), intact.view(), 0.5, -50.0, None, 5.0).is_none());
         // broken points are skipped, however large their energy
@@ -240,7 +241,7 @@ mod tests {
             broken[[20, i]] = 0.0;
             big[[20, i]] = 1e9;
         }
-        let (_, y) = energy_peak(big.view(), broken.view(), 0.5, 20.0, Some(14.0), 5.0).unwrap();
+        let (_, y, _) = energy_peak(big.view(), broken.view(), 0.5, 20.0, Some(14.0), 5.0).unwrap();
         assert!((y - 12.3).abs() < 1e-9, "{y}");
     }
 

@@ -280,17 +280,58 @@ fn cost(prog: &Program, root: StId) -> usize {
 /// member only at its own point: a window is the union of its consumers' windows
 /// shifted by the offsets they read at, so equal windows mean offset zero.)
 fn group_stages(prog: &Program, buffered: &[bool], windows: &[Option<Window>]) -> Vec<Stage> {
-    let mut groups: BTreeMap<Window, Vec<u32>> = BTreeMap::new();
+    // Members with the same window share a loop, except that a stress (`traction`,
+    // zeroed beyond free sides after its row is computed) gets a loop of its own,
+    // between what it reads and what reads it: a consumer in its loop would see
+    // the value before it is zeroed. Level 0: no stress upstream; 1: a stress;
+    // 2: reads a stress.
+    let mut level = vec![0u8; buffered.len()];
+    for k in 0..buffered.len() {
+        if !buffered[k] {
+            continue;
+        }
+        if prog.intermediates[k].traction_of.is_some() {
+            level[k] = 1;
+            continue;
+        }
+        let mut downstream = false;
+        visit(
+            prog,
+            buffered,
+            prog.intermediates[k].value,
+            0,
+            0,
+            &mut |a, _, _| {
+                if level[a as usize] >= 1 {
+                    downstream = true;
+                }
+            },
+        );
+        level[k] = if downstream { 2 } else { 0 };
+    }
+    // Where nothing in a window reads a stress, one loop does.
+    let consumers: HashSet<Window> = (0..buffered.len())
+        .filter(|&k| buffered[k] && level[k] == 2)
+        .map(|k| windows[k].expect("buffered intermediates have a window"))
+        .collect();
+    for k in 0..buffered.len() {
+        if buffered[k]
+            && !consumers.contains(&windows[k].expect("buffered intermediates have a window"))
+        {
+            level[k] = 0;
+        }
+    }
+    let mut groups: BTreeMap<(Window, u8), Vec<u32>> = BTreeMap::new();
     for k in 0..buffered.len() {
         if buffered[k] {
             let w = windows[k].expect("buffered intermediates have a window");
-            groups.entry(w).or_default().push(k as u32);
+            groups.entry((w, level[k])).or_default().push(k as u32);
         }
     }
     // Order: a stage runs after every stage it reads from.
     let mut stages: Vec<Stage> = groups
         .into_iter()
-        .map(|(window, members)| Stage { window, members })
+        .map(|((window, _), members)| Stage { window, members })
         .collect();
     let mut ordered = Vec::new();
     let mut done: HashSet<u32> = HashSet::new();

@@ -373,6 +373,11 @@ impl Model<f64> for HandFracture {
         let f = &self.fields;
         let (ux, uy, dtemp) = (f[UX].array(), f[UY].array(), f[DT].array());
         let thermal = self.switches[0];
+        // Of the interior cells, only the last column or row can lie beyond a free
+        // side (the material ends at vertex line n - 1).
+        let [_, right, _, top] = self.free;
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let outside = |i: usize, j: usize| (right && i + 1 >= nx) || (top && j + 1 >= ny);
         Array2::from_shape_fn((self.grid.ny, self.grid.nx), |(j, i)| {
             let (r, c) = (j + h, i + h);
             let exx = (0.5 * (ux[[r, c + 1]] + ux[[r + 1, c + 1]])
@@ -400,6 +405,8 @@ impl Model<f64> for HandFracture {
                     0.5 * k * (tr - theta) * (tr - theta)
                         + mu * (2.0 * exy * exy + 0.5 * (exx - eyy) * (exx - eyy))
                 }
+                // no stress outside the material beyond free sides (as in `cells`)
+                s if s.starts_with("sigma.") && outside(i, j) => 0.0,
                 "sigma.xx" => lambda * tr + 2.0 * mu * exx - k * theta,
                 "sigma.xy" => 2.0 * mu * exy,
                 "sigma.yy" => lambda * tr + 2.0 * mu * eyy - k * theta,

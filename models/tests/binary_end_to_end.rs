@@ -195,7 +195,7 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
         .replace("t_end = 2000", "t_end = 20")
         .replace("t_hold = 60.0", "t_hold = 5.0")
         .replace("every = 2000", "every = 1000")
-        .replace("alpha = 1.0", "alpha = 0.1")
+        .replace("alpha = 0.25", "alpha = 0.1")
         .replace(
             "snapshots = [4, 20, 50, 100, 125, 150, 200, 500, 1000, 2000]",
             "snapshots = [20]",

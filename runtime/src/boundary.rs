@@ -204,6 +204,7 @@ fn fill_held<T: Real>(
             }
         }
     }
+    extrapolate(f, grid, rules, true);
     for (side, rule) in [(Side::Bottom, rules[2]), (Side::Top, rules[3])] {
         for i in -h..nx + h {
             for (j, src) in targets(side, rule, ny, h, hy) {
@@ -211,13 +212,14 @@ fn fill_held<T: Real>(
             }
         }
     }
-    extrapolate(f, grid, rules);
+    extrapolate(f, grid, rules, false);
 }
 
 /// The halo beyond free sides: linear from the free surface (the first or last
-/// point, see [`crate::traction`]) and its inner neighbour. x sides first, over the
-/// interior rows, then y sides over whole rows, as the other rules.
-fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4]) {
+/// point, see [`crate::traction`]) and its inner neighbour. Called in the x pass
+/// (`x_sides`: over the interior rows) and in the y pass (over whole rows, so the
+/// corners extrapolate the x-filled values), like the other rules.
+fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4], x_sides: bool) {
     let h = f.halo() as isize;
     let (nx, ny) = (grid.nx as isize, grid.ny as isize);
     let line = |f: &mut Field<T>, n: isize, low: bool, at: &dyn Fn(isize) -> (isize, isize)| {
@@ -234,12 +236,15 @@ fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4]) {
             f.set(p.0, p.1, s + d * T::lit((k - surface).abs() as f64));
         }
     };
-    for (low, rule) in [(true, rules[0]), (false, rules[1])] {
-        if rule == Rule::Free {
-            for j in 0..ny {
-                line(f, nx, low, &|i| (i, j));
+    if x_sides {
+        for (low, rule) in [(true, rules[0]), (false, rules[1])] {
+            if rule == Rule::Free {
+                for j in 0..ny {
+                    line(f, nx, low, &|i| (i, j));
+                }
             }
         }
+        return;
     }
     for (low, rule) in [(true, rules[2]), (false, rules[3])] {
         if rule == Rule::Free {

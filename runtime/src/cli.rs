@@ -228,6 +228,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             let table = crate::path::scan_table(&rows);
             print!("{table}");
+            if let Err(e) = std::fs::create_dir_all(&out) {
+                eprintln!("error: cannot create {}: {e}", out.display());
+                return 1;
+            }
             if let Err(e) = std::fs::write(out.join("scan.md"), &table) {
                 eprintln!("error: cannot write {}: {e}", out.join("scan.md").display());
                 return 1;
@@ -443,6 +447,13 @@ fn run_scene(
         // them), then a parameter of the model.
         if scene.set_constant(name, *value) {
             continue;
+        }
+        if scene.spec.schedule.keys().any(|k| k.get_ref() == name) {
+            eprintln!(
+                "error: --set {name}: {} drives `{name}` by a schedule, which would overwrite the value every step; set the constants its schedule uses instead",
+                path.display()
+            );
+            return 2;
         }
         if entry.info.param_index(name).is_none() {
             eprintln!(

@@ -11,7 +11,9 @@
 //!   on; smaller wiggles are noise;
 //! - the *onset* is the first sample more than [`HYSTERESIS`] cells off the centre;
 //! - *straight*: no onset; *oscillating*: four or more turning points; else *other*;
-//! - over the second half of the turning points (the steady part), the
+//! - over the second half of the turning points (the steady part; it needs at
+//!   least three, so a path with four or five turning points is oscillating but
+//!   gets no wavelength), the
 //!   *wavelength* is the mean x distance from a peak to the next peak (and trough to
 //!   trough), the *amplitude* half the mean height from a peak to the trough next to
 //!   it, and the *y range* the lowest trough to the highest peak;

@@ -238,10 +238,10 @@ pub fn run<T: Real>(
                 let m = e
                     .iter()
                     .zip(f.iter())
-                    .filter(|(_, p)| **p >= ts.level)
+                    .filter(|(e, p)| **p >= ts.level && e.is_finite())
                     .map(|(e, _)| *e)
-                    .fold(f64::MIN, f64::max);
-                if m.is_finite() {
+                    .reduce(f64::max);
+                if let Some(m) = m {
                     rec.max_energy = Some(rec.max_energy.map_or(m, |o: f64| o.max(m)));
                 }
             }

@@ -62,8 +62,9 @@ pub struct SceneSpec {
 pub struct WindowSpec {
     /// Steps between shifts.
     pub every: u64,
-    /// How the new right-hand column is filled: `copy` (of the column next to it)
-    /// or `extrapolate` (linearly from the two next to it).
+    /// How the new right-hand column of a displacement is filled: `copy` (of the
+    /// column next to it) or `extrapolate` (that column plus the step between the
+    /// two before it); see [`crate::window::Fill`].
     #[serde(default = "default_fill")]
     pub fill: String,
 }

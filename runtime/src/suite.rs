@@ -84,19 +84,8 @@ pub struct Measured {
 pub fn read_case(dir: &Path) -> Result<Measured, String> {
     let tip = std::fs::read_to_string(dir.join("tip.csv"))
         .map_err(|e| format!("{}: {e}", dir.join("tip.csv").display()))?;
-    let track = tip
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let v: Vec<f64> = l
-                .split(',')
-                .take(4)
-                .filter_map(|x| x.parse().ok())
-                .collect();
-            (v.len() >= 4).then(|| (v[0], v[1], v[2], v[3] as usize))
-        })
-        .collect();
-    let mut columns = std::collections::BTreeMap::new();
+    // One pass: a line whose first four cells do not parse is skipped whole, so
+    // the track and the named columns stay aligned row for row.
     let mut lines = tip.lines();
     let names: Vec<String> = lines
         .next()
@@ -104,14 +93,26 @@ pub fn read_case(dir: &Path) -> Result<Measured, String> {
         .split(',')
         .map(|s| s.trim().to_string())
         .collect();
+    let mut track = Vec::new();
+    let mut columns: std::collections::BTreeMap<String, Vec<f64>> =
+        std::collections::BTreeMap::new();
     for l in lines {
-        for (k, cell) in l.split(',').enumerate() {
-            if let Some(name) = names.get(k) {
-                columns
-                    .entry(name.clone())
-                    .or_insert_with(Vec::new)
-                    .push(cell.trim().parse().unwrap_or(f64::NAN));
-            }
+        let cells: Vec<&str> = l.split(',').collect();
+        let v: Vec<f64> = cells
+            .iter()
+            .take(4)
+            .filter_map(|x| x.trim().parse().ok())
+            .collect();
+        if v.len() < 4 {
+            continue;
+        }
+        track.push((v[0], v[1], v[2], v[3] as usize));
+        for (k, name) in names.iter().enumerate() {
+            let value = cells
+                .get(k)
+                .and_then(|c| c.trim().parse().ok())
+                .unwrap_or(f64::NAN);
+            columns.entry(name.clone()).or_default().push(value);
         }
     }
     let summary: serde_json::Value = serde_json::from_str(

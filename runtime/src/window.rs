@@ -58,12 +58,14 @@ pub fn shift_left<T: Real>(model: &mut dyn Model<T>, fill: Fill) {
             }
             // the entering column and the halo beyond it
             let b = f.get(nx - 2, j);
-            let step = f.get(nx - 3, j) - f.get(nx - 4, j);
+            // (a grid narrower than 4 columns has no column to take a step from)
+            let step = if fill == Fill::Extrapolate && nx >= 4 {
+                f.get(nx - 3, j) - f.get(nx - 4, j)
+            } else {
+                T::zero()
+            };
             for i in nx - 1..nx + h {
-                let v = match fill {
-                    Fill::Copy => b,
-                    Fill::Extrapolate => b + step * T::lit((i - (nx - 2)) as f64),
-                };
+                let v = b + step * T::lit((i - (nx - 2)) as f64);
                 f.set(i, j, v);
             }
         }

@@ -17,5 +17,6 @@ stagger_macros::model!(
 );
 
 stagger_macros::model!("models/small/awkward_names.pf");
+stagger_macros::model!("models/small/stressed_plate.pf");
 
 pub mod harness;

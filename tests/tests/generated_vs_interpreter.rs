@@ -87,7 +87,7 @@ fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
 #[test]
 fn fracture_with_traction_free_sides_matches_interpreter_bitwise() {
     use stagger_runtime::FreeSides;
-    // Every side pattern that matters: none, one low and one high side, all four.
+    // Side patterns: one low and one high side, the other two, all four.
     let patterns = [
         [true, false, false, true],
         [false, true, true, false],
@@ -112,6 +112,21 @@ fn fracture_with_traction_free_sides_matches_interpreter_bitwise() {
             });
             assert_bitwise(&mut *m, fracture::SOURCE, 110, 0.002);
         }
+    }
+}
+
+#[test]
+fn a_stored_product_of_the_stress_sees_it_zeroed_beyond_free_sides() {
+    use stagger_runtime::FreeSides;
+    for sides in [[true, false, false, true], [true, true, true, true]] {
+        let grid = Grid::new(15, 13, 0.2, 0.2);
+        let mut m = stressed_plate::StressedPlate::<f64>::new(grid);
+        m.set_free_sides(0, FreeSides(sides));
+        randomize(&mut m, &mut Rng::new(60), &|name| match name {
+            "phi" => (0.5, 1.0),
+            _ => (-0.05, 0.05),
+        });
+        assert_bitwise(&mut m, stressed_plate::SOURCE, 100, 0.01);
     }
 }
 

@@ -192,14 +192,23 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
         .replace("ny = 201", "ny = 61")
         .replace("width = 200", "width = 60")
         .replace("x_front = 200", "x_front = 60")
-        .replace("t_end = 2000", "t_end = 20")
+        .replace("t_end = 1800", "t_end = 20")
         .replace("t_hold = 60.0", "t_hold = 5.0")
         .replace("every = 2000", "every = 1000")
         .replace("alpha = 0.25", "alpha = 0.1")
-        .replace(
-            "snapshots = [4, 20, 50, 100, 125, 150, 200, 500, 1000, 2000]",
-            "snapshots = [20]",
-        );
+        .replace("snapshots = [100, 500, 1000, 1800]", "snapshots = [20]");
+    // Every edit must have taken: a scene change that defeats one would make this
+    // test run the full scene.
+    for must in [
+        "nx = 120",
+        "ny = 61",
+        "t_end = 20\n",
+        "every = 1000",
+        "snapshots = [20]",
+        "alpha = 0.1",
+    ] {
+        assert!(text.contains(must), "the shortened scene lacks `{must}`");
+    }
     let scene = dir.join("ch4_short.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");

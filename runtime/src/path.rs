@@ -2,7 +2,9 @@
 //! oscillating), where the oscillation sets in, its wavelength and amplitude, and
 //! whether the tip turned back.
 //!
-//! The method, on a track of tip positions `(t, x, y)` in material coordinates:
+//! The method, on a track of tip positions `(t, x, y)` in material coordinates (y
+//! of the phase-field tip, which moves smoothly; the row of largest energy near
+//! the tip, which the document plots, is reported beside it):
 //! - samples before the tip has moved 5 cells are start-up and dropped;
 //! - the *centre* is the median y over the first fifth of the rest;
 //! - *turning points* are found with a hysteresis of [`HYSTERESIS`] cells: a
@@ -244,7 +246,7 @@ pub fn report(
     );
     let _ = writeln!(
         md,
-        "| case | reported | measured regime | onset (t, x, param) | wavelength | amplitude | y range | centre y | turns back | run |"
+        "| case | reported | measured regime | onset (t, x, param) | wavelength | amplitude | y range | centre y (tip; largest energy) | turns back | run |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     let mut pictures = String::new();
@@ -265,15 +267,26 @@ pub fn report(
         };
         let col = |n: &str| m.columns.get(n).cloned().unwrap_or_default();
         let (ys, xe) = (col("y_energy"), col("x_energy"));
-        let points: Vec<(f64, f64, f64)> = m
+        // The path is the phase-field tip's; the row of largest energy near it (what
+        // the document plots) jumps between rows by a few cells from one sample to
+        // the next, so it is shown beside it and summarised by its median.
+        let points: Vec<(f64, f64, f64)> = m.track.iter().map(|p| (p.0, p.1, p.2)).collect();
+        let energy_path: Vec<(f64, f64)> = m
             .track
             .iter()
             .enumerate()
-            .map(|(k, p)| {
-                let y = ys.get(k).copied().filter(|v| v.is_finite()).unwrap_or(p.2);
-                (p.0, p.1, y)
-            })
+            .filter_map(|(k, p)| ys.get(k).filter(|v| v.is_finite()).map(|&y| (p.1, y)))
             .collect();
+        let energy_median = {
+            let x0 = m.track.first().map_or(0.0, |p| p.1);
+            let mut v: Vec<f64> = energy_path
+                .iter()
+                .filter(|p| p.0 > x0 + 5.0)
+                .map(|p| p.1)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied()
+        };
         let energy_x: Vec<(f64, f64, f64)> = m
             .track
             .iter()
@@ -309,7 +322,11 @@ pub fn report(
                     f1(s.amplitude),
                     s.y_range
                         .map_or(String::new(), |(a, b)| format!("{a:.1} .. {b:.1}")),
-                    format!("{:.2}", s.centre),
+                    format!(
+                        "{:.2}; {}",
+                        s.centre,
+                        energy_median.map_or("-".to_string(), |v| format!("{v:.2}"))
+                    ),
                     back.map_or("no".to_string(), |(x, b)| {
                         format!("at x = {x:.0}, {b:.0} cells")
                     }),
@@ -340,18 +357,27 @@ pub fn report(
             let ny = m.ny.max(1.0);
             let equal_height = 95.0 + ny * (width - 90.0) / span;
             let series = |label: &str| {
-                vec![Series {
+                let mut v = vec![Series {
                     label: label.to_string(),
                     points: path.clone(),
                     dashed: false,
                     colour: 0,
-                }]
+                }];
+                if !energy_path.is_empty() {
+                    v.push(Series {
+                        label: "row of largest energy near the tip".to_string(),
+                        points: energy_path.clone(),
+                        dashed: true,
+                        colour: 1,
+                    });
+                }
+                v
             };
             let equal = Plot {
                 title: format!("{}: crack path, equal scale", case.label),
                 x_label: "x (material, grid units)".into(),
                 y_label: "y".into(),
-                series: series("tip"),
+                series: series("phase-field tip (phi = 0.5)"),
                 x_range: Some((x0, x0 + span)),
                 y_range: Some((0.0, ny)),
                 width,
@@ -366,7 +392,7 @@ pub fn report(
                 title: format!("{}: crack path, y stretched", case.label),
                 x_label: "x (material, grid units)".into(),
                 y_label: "y".into(),
-                series: series("tip"),
+                series: series("phase-field tip (phi = 0.5)"),
                 x_range: Some((x0, x0 + span)),
                 y_range: Some((mid - half, mid + half)),
                 width: 900.0,
@@ -420,19 +446,7 @@ pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
         Ok(m) => m,
         Err(e) => return format!("| {name} = {value} | not run ({e}) | | | | | |"),
     };
-    let ys = m.columns.get("y_energy").cloned().unwrap_or_default();
-    let points: Vec<(f64, f64, f64)> = m
-        .track
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            (
-                p.0,
-                p.1,
-                ys.get(k).copied().filter(|v| v.is_finite()).unwrap_or(p.2),
-            )
-        })
-        .collect();
+    let points: Vec<(f64, f64, f64)> = m.track.iter().map(|p| (p.0, p.1, p.2)).collect();
     let f1 = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.1}"));
     match analyse(&points) {
         None => format!(

@@ -11,26 +11,35 @@
 //!   running maximum becomes a peak once y has fallen that far below it, then a
 //!   running minimum becomes a trough once y has risen that far above it, and so
 //!   on; smaller wiggles are noise;
-//! - the *onset* is the first sample more than [`HYSTERESIS`] cells off the centre;
-//! - *straight*: no onset; *oscillating*: four or more turning points; else *other*;
+//! - the *onset* is the turning point that ends the longest straight stretch
+//!   (a slow drift is not an onset, nor a kink while the crack starts);
+//! - *straight*: no turning point and never more than [`HYSTERESIS`] cells off the
+//!   centre; *oscillating*: four or more turning points; else *other*;
+//!   the report says *branched* instead where two or more branches trail the tip
+//!   in a tenth of the samples after the onset ([`regime_with_branches`]);
 //! - over the second half of the turning points (the steady part; it needs at
 //!   least three, so a path with four or five turning points is oscillating but
 //!   gets no wavelength), the
 //!   *wavelength* is the mean x distance from a peak to the next peak (and trough to
 //!   trough), the *amplitude* half the mean height from a peak to the trough next to
 //!   it, and the *y range* the lowest trough to the highest peak;
-//! - the tip *turns back* where x falls more than 5 cells below the largest x seen
-//!   so far (the energy peak's x, which can move back where the phase-field tip,
-//!   the rightmost broken point, cannot).
+//! - the tip *turns back* where x falls more than [`TURN_BACK`] cells below the
+//!   largest x seen so far (the energy peak's x, which can move back where the
+//!   phase-field tip, the rightmost broken point, cannot; the peak is searched
+//!   within 10 cells of the tip, so smaller moves back are the search box, not the
+//!   crack).
 
 /// Cells y must move back from an extremum before it counts as a turning point.
 pub const HYSTERESIS: f64 = 2.0;
+
+/// Cells x must fall back from its largest value before the tip counts as turning back.
+pub const TURN_BACK: f64 = 20.0;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathSummary {
     pub regime: &'static str,
     pub centre: f64,
-    /// `(t, x)` where the path first leaves the centre.
+    /// `(t, x)` of the turning point that ends the longest straight stretch.
     pub onset: Option<(f64, f64)>,
     pub turning_points: Vec<(f64, f64)>,
     pub wavelength: Option<f64>,
@@ -57,12 +66,29 @@ pub fn analyse(track: &[(f64, f64, f64)]) -> Option<PathSummary> {
         .collect();
     head.sort_by(f64::total_cmp);
     let centre = head[head.len() / 2];
-    let onset = moving
-        .iter()
-        .find(|p| (p.2 - centre).abs() > HYSTERESIS)
-        .map(|p| (p.0, p.1));
     let turning_points = turning_points(&moving);
-    let regime = if onset.is_none() {
+    // The onset is the turning point that ends the longest straight stretch (from
+    // the start, or from an earlier turning point such as a start-up wiggle): a slow
+    // drift of the straight crack (towards the centre of the strip, say) is no
+    // oscillation, and neither is a kink while it starts.
+    let mut from = moving[0].1;
+    let mut first: Option<(f64, f64)> = None;
+    let mut longest = f64::MIN;
+    for tp in &turning_points {
+        if tp.0 - from > longest {
+            longest = tp.0 - from;
+            first = Some(*tp);
+        }
+        from = tp.0;
+    }
+    let onset = first.and_then(|tp| {
+        moving
+            .iter()
+            .find(|p| p.1 == tp.0 && p.2 == tp.1)
+            .map(|p| (p.0, p.1))
+    });
+    let drift = moving.iter().map(|p| (p.2 - centre).abs()).fold(0.0, f64::max);
+    let regime = if turning_points.is_empty() && drift <= HYSTERESIS {
         "straight"
     } else if turning_points.len() >= 4 {
         "oscillating"
@@ -158,7 +184,7 @@ fn turn_back(track: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
                 break;
             }
             best = p.1;
-        } else if best - p.1 > 5.0 {
+        } else if best - p.1 > TURN_BACK {
             let back = best - p.1;
             found = Some(match found {
                 Some((x, b)) => (x, b.max(back)),
@@ -202,8 +228,8 @@ mod tests {
         .unwrap();
         assert_eq!(s.regime, "oscillating");
         let (_, x_on) = s.onset.unwrap();
-        // |y - 100| first exceeds 2 within the first quarter wave past x = 620 once
-        // the amplitude has grown enough: a few tens of cells after the start.
+        // the first peak that y then falls 2 cells from: a quarter wave (15 cells)
+        // past x = 620, where the amplitude is 1.1 and the next trough 3.4 deep
         assert!(x_on > 620.0 && x_on < 680.0, "onset at {x_on}");
         assert!((s.wavelength.unwrap() - 60.0).abs() < 1.0, "{s:?}");
         assert!((s.amplitude.unwrap() - 15.0).abs() < 0.5, "{s:?}");
@@ -215,12 +241,12 @@ mod tests {
     #[test]
     fn a_tip_that_goes_back_is_seen() {
         let mut t = track(|_| 100.0);
-        for p in t.iter_mut().skip(1000).take(40) {
-            p.1 -= 20.0 * ((p.0 - 1000.0) / 40.0 * std::f64::consts::PI).sin();
+        for p in t.iter_mut().skip(1000).take(80) {
+            p.1 -= 60.0 * ((p.0 - 1000.0) / 80.0 * std::f64::consts::PI).sin();
         }
         let (x, back) = analyse(&t).unwrap().turn_back.unwrap();
-        // 20 cells back against a tip that kept moving at 0.5 per sample: about 11 net
-        assert!((x - 800.0).abs() < 1.0 && back > 10.0, "{x} {back}");
+        // 60 cells back against a tip that kept moving at 0.5 per sample: about 40 net
+        assert!((x - 800.0).abs() < 1.0 && back > 30.0, "{x} {back}");
     }
 }
 
@@ -242,7 +268,7 @@ pub fn report(
     let _ = writeln!(md, "### {}\n", suite.title);
     let _ = writeln!(
         md,
-        "Produced by `{command}`. Positions in grid units, x in material coordinates (window x plus the columns shifted), y of the tip as the row of largest elastic energy near it; method in `runtime/src/path.rs`.\n"
+        "Produced by `{command}`. Positions in grid units, x in material coordinates (window x plus the columns shifted); the path is the phase-field tip's (phi = 0.5), the row of largest elastic energy near it (the document's tip y) is drawn beside it; method in `runtime/src/path.rs`.\n"
     );
     let _ = writeln!(
         md,
@@ -316,7 +342,7 @@ pub fn report(
                 });
                 let back = turn_back(&energy_x).or(s.turn_back);
                 vec![
-                    s.regime.to_string(),
+                    regime_with_branches(s, &m.track),
                     onset,
                     f1(s.wavelength),
                     f1(s.amplitude),
@@ -440,6 +466,23 @@ pub fn report(
     Ok(md)
 }
 
+/// The regime, or `branched` where two or more branches trail the tip (the
+/// tracker then jumps between them, and the y "oscillation" is not one path) in
+/// at least a tenth of the samples after the onset.
+pub fn regime_with_branches(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -> String {
+    let t0 = s.onset.map_or(f64::INFINITY, |o| o.0);
+    let after: Vec<_> = track.iter().filter(|p| p.0 >= t0).collect();
+    let branched = after.iter().filter(|p| p.3 >= 2).count();
+    if !after.is_empty() && branched * 10 >= after.len() {
+        format!(
+            "branched ({}% of the samples after the onset have 2+ branches)",
+            100 * branched / after.len()
+        )
+    } else {
+        s.regime.to_string()
+    }
+}
+
 /// One line of a scan: the value, and what its run's path shows (or why not).
 pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
     let m = match crate::suite::read_case(dir) {
@@ -455,7 +498,7 @@ pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
         ),
         Some(s) => format!(
             "| {name} = {value} | {} | {} | {} | {} | {} | {} |",
-            s.regime,
+            regime_with_branches(&s, &m.track),
             s.onset
                 .map_or("none".into(), |(t, x)| format!("t = {t:.0}, x = {x:.0}")),
             f1(s.wavelength),

@@ -232,7 +232,24 @@ pub fn run<T: Real>(
         if let Some(ts) = &tip_spec
             && let Some(f) = values(setup, &ts.field, t)
         {
-            let energy_field = ts.energy.as_ref().and_then(|name| values(setup, name, t));
+            let mut energy_field = ts.energy.as_ref().and_then(|name| values(setup, name, t));
+            // Cells beyond a free side are outside the material: their energy (of a
+            // strain the halo extrapolates) is not the material's.
+            if let Some(e) = &mut energy_field {
+                let m = &*setup.model;
+                let mut free = [false; 4];
+                for k in 0..m.info().traction.len() {
+                    for (f, s) in free.iter_mut().zip(m.free_sides(k).0) {
+                        *f |= s;
+                    }
+                }
+                let (ny, nx) = e.dim();
+                for ((j, i), v) in e.indexed_iter_mut() {
+                    if (free[1] && i + 1 >= nx) || (free[3] && j + 1 >= ny) {
+                        *v = f64::NAN;
+                    }
+                }
+            }
             if let Some(e) = &energy_field {
                 // The largest energy density of intact material, for the stability report.
                 let m = e

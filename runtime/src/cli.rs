@@ -387,6 +387,12 @@ fn describe(info: &ModelInfo) {
             s.doc
         );
     }
+    if !info.traction.is_empty() {
+        println!(
+            "fields with a stress (a scene may make their sides `free`): {}",
+            info.traction.join(", ")
+        );
+    }
     println!("derived:");
     for d in info.derived {
         println!(

@@ -87,7 +87,10 @@ pub fn analyse(track: &[(f64, f64, f64)]) -> Option<PathSummary> {
             .find(|p| p.1 == tp.0 && p.2 == tp.1)
             .map(|p| (p.0, p.1))
     });
-    let drift = moving.iter().map(|p| (p.2 - centre).abs()).fold(0.0, f64::max);
+    let drift = moving
+        .iter()
+        .map(|p| (p.2 - centre).abs())
+        .fold(0.0, f64::max);
     let regime = if turning_points.is_empty() && drift <= HYSTERESIS {
         "straight"
     } else if turning_points.len() >= 4 {

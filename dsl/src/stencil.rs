@@ -113,6 +113,13 @@ impl Program {
         out
     }
 
+    /// For a stress component (intermediate `k`), the index of its field among
+    /// [`Program::traction_fields`]: which of the model's free-side sets applies.
+    pub fn traction_index(&self, k: usize) -> Option<usize> {
+        let field = self.intermediates[k].traction_of?;
+        self.traction_fields().iter().position(|&f| f == field)
+    }
+
     /// Reads of field slots and intermediates directly under `root` (not through
     /// intermediates), with their offsets.
     pub fn accesses(&self, root: StId) -> Vec<Access> {

@@ -58,16 +58,21 @@ fn param(scene: &Scene, name: &str) -> f64 {
         })
 }
 
-/// Refuses a time step past the elastic or diffusive limit; notes the margins.
-pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
-    let g = &scene.spec.grid;
-    let dt = *scene.spec.time.dt.get_ref();
-    let (lambda, mu, d, ec) = (
+/// `lambda, mu, D, Ec` as the scene sets them (or their defaults).
+fn moduli(scene: &Scene) -> (f64, f64, f64, f64) {
+    (
         param(scene, "lambda"),
         param(scene, "mu"),
         param(scene, "D"),
         param(scene, "Ec"),
-    );
+    )
+}
+
+/// Refuses a time step past the elastic or diffusive limit; notes the margins.
+pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
+    let g = &scene.spec.grid;
+    let dt = *scene.spec.time.dt.get_ref();
+    let (lambda, mu, d, ec) = moduli(scene);
     // The energy at which the reaction limit binds is quoted, not enforced: a
     // run that reaches it blows up and is reported.
     let l = limits(lambda, mu, d, ec, g.dx, g.dy, ec);
@@ -101,12 +106,7 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
 pub fn report(scene: &Scene, energy: f64) -> String {
     let g = &scene.spec.grid;
     let dt = *scene.spec.time.dt.get_ref();
-    let (lambda, mu, d, ec) = (
-        param(scene, "lambda"),
-        param(scene, "mu"),
-        param(scene, "D"),
-        param(scene, "Ec"),
-    );
+    let (lambda, mu, d, ec) = moduli(scene);
     let l = limits(lambda, mu, d, ec, g.dx, g.dy, energy);
     let binding = l.elastic.min(l.diffusion).min(l.phase_field);
     format!(

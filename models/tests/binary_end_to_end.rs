@@ -25,12 +25,8 @@ fn short_scene(dir: &std::path::Path) -> PathBuf {
     path
 }
 
-#[test]
-fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = short_scene(&dir);
-    let out = dir.join("out");
+/// `stagger run SCENE --out OUT --quiet EXTRA...`, which must succeed.
+fn run_quietly(scene: &std::path::Path, out: &std::path::Path, extra: &[&str]) {
     let status = Command::new(env!("CARGO_BIN_EXE_stagger"))
         .args([
             "run",
@@ -38,12 +34,20 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
             "--out",
             out.to_str().unwrap(),
             "--quiet",
-            "--threads",
-            "2",
         ])
+        .args(extra)
         .status()
         .expect("the binary runs");
     assert!(status.success(), "stagger run failed: {status}");
+}
+
+#[test]
+fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
+    let dir = std::env::temp_dir().join(format!("stagger-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = short_scene(&dir);
+    let out = dir.join("out");
+    run_quietly(&scene, &out, &["--threads", "2"]);
 
     // tip.csv: a header, then t, x_tip, y_tip, branches per output interval (the
     // energy columns stay empty: this scene does not ask for them)
@@ -212,17 +216,7 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
     let scene = dir.join("ch4_short.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
-    let status = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .status()
-        .expect("the binary runs");
-    assert!(status.success(), "stagger run failed: {status}");
+    run_quietly(&scene, &out, &[]);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "finished");

@@ -11,7 +11,7 @@
 //! displacements by order one within 1000 steps).
 
 use stagger_models::{fracture, handwritten};
-use stagger_runtime::scene::Scene;
+use stagger_runtime::scene::{Scene, Setup};
 
 const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
 
@@ -42,15 +42,17 @@ fn reduced() -> Scene {
     Scene::parse("reduced.toml", &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The scene set up with the generated kernel and with the hand-written one.
+fn both(scene: &Scene) -> (Setup<f64>, Setup<f64>) {
+    let generated = scene.setup::<f64>(&fracture::INFO, fracture::build::<f64>);
+    let hand = scene.setup::<f64>(&fracture::INFO, handwritten::build);
+    (generated.unwrap(), hand.unwrap())
+}
+
 #[test]
 fn generated_kernel_matches_the_hand_written_one() {
     let scene = reduced();
-    let mut generated = scene
-        .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
-        .unwrap();
-    let mut hand = scene
-        .setup::<f64>(&fracture::INFO, handwritten::build)
-        .unwrap();
+    let (mut generated, mut hand) = both(&scene);
     let dt = *scene.spec.time.dt.get_ref();
     let steps = 4000;
     let slots = ["u.x", "u.y", "v.x", "v.y", "phi"];
@@ -154,12 +156,7 @@ fn thermal_comparison(free: bool) {
         );
     }
     let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
-    let mut generated = scene
-        .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
-        .unwrap();
-    let mut hand = scene
-        .setup::<f64>(&fracture::INFO, handwritten::build)
-        .unwrap();
+    let (mut generated, mut hand) = both(&scene);
     assert_eq!(generated.switches, vec![true, true, true]);
     assert_eq!(generated.model.free_sides(0).any(), free);
     assert_eq!(hand.model.free_sides(0).any(), free);

@@ -262,7 +262,7 @@ pub fn report(
     results: &std::path::Path,
     command: &str,
 ) -> Result<String, String> {
-    use crate::suite::{case_dir, downscale, read_case};
+    use crate::suite::{case_dir, picture_row, picture_times, read_case};
     use crate::svg::{Plot, Series};
     use std::fmt::Write;
     std::fs::create_dir_all(results)
@@ -439,28 +439,11 @@ pub fn report(
                 case.reported.as_deref().unwrap_or("")
             );
         }
-        let mut row = Vec::new();
-        for &t in &suite.pictures {
-            let npy = dir.join(format!("phi_t{t}.npy"));
-            if let Ok(a) = crate::output::read_npy(&npy) {
-                let small = downscale(&a, 2);
-                let file = format!("{name}_phi_t{t}.png");
-                crate::output::write_png(&results.join(&file), small.view(), 0.0, 1.0, 1)
-                    .map_err(|e| format!("{file}: {e}"))?;
-                row.push(format!("![{} t = {t}]({file})", case.label));
-            }
-        }
-        if !row.is_empty() {
+        if let Some(row) = picture_row(suite, case, &dir, results)? {
             let _ = writeln!(
                 pictures,
-                "\nThe window at t = {}:\n\n{}",
-                suite
-                    .pictures
-                    .iter()
-                    .map(|t| t.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                row.join(" ")
+                "\nThe window at t = {}:\n\n{row}",
+                picture_times(suite)
             );
         }
     }

@@ -243,9 +243,21 @@ pub fn run<T: Real>(
                         *f |= s;
                     }
                 }
+                let loc = m
+                    .info()
+                    .derived
+                    .iter()
+                    .find(|d| Some(d.name) == ts.energy.as_deref())
+                    .map_or(crate::grid::Location::Cell, |d| d.location);
+                let (ox, oy) = loc.offset();
                 let (ny, nx) = e.dim();
                 for ((j, i), v) in e.indexed_iter_mut() {
-                    if (free[1] && i + 1 >= nx) || (free[3] && j + 1 >= ny) {
+                    let beyond = |k: usize, n, half, low, high| {
+                        crate::traction::FreeSides::beyond(k as isize, n, half, low, high)
+                    };
+                    if beyond(i, nx, ox != 0.0, free[0], free[1])
+                        || beyond(j, ny, oy != 0.0, free[2], free[3])
+                    {
                         *v = f64::NAN;
                     }
                 }

@@ -241,29 +241,12 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
                 colour: case_index,
             });
         }
-        let mut row = Vec::new();
-        for &t in &suite.pictures {
-            let npy = dir.join(format!("phi_t{t}.npy"));
-            if let Ok(a) = read_npy(&npy) {
-                let small = downscale(&a, 2);
-                let name = format!("{}_phi_t{t}.png", case_dir(case));
-                write_png(&results.join(&name), small.view(), 0.0, 1.0, 1)
-                    .map_err(|e| format!("{name}: {e}"))?;
-                row.push(format!("![{} t = {t}]({name})", case.label));
-            }
-        }
-        if !row.is_empty() {
+        if let Some(row) = picture_row(suite, case, &dir, results)? {
             let _ = writeln!(
                 pictures,
-                "\n{} at t = {}:\n\n{}",
+                "\n{} at t = {}:\n\n{row}",
                 case.label,
-                suite
-                    .pictures
-                    .iter()
-                    .map(|t| t.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                row.join(" ")
+                picture_times(suite)
             );
         }
     }
@@ -285,6 +268,32 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
     Ok(md)
 }
 
+/// The case's phase-field snapshots at the suite's picture times, downscaled into
+/// `results`, as one line of Markdown images; `None` if none was written.
+pub fn picture_row(
+    suite: &Suite,
+    case: &Case,
+    dir: &Path,
+    results: &Path,
+) -> Result<Option<String>, String> {
+    let mut row = Vec::new();
+    for &t in &suite.pictures {
+        if let Ok(a) = read_npy(&dir.join(format!("phi_t{t}.npy"))) {
+            let name = format!("{}_phi_t{t}.png", case_dir(case));
+            write_png(&results.join(&name), downscale(&a, 2).view(), 0.0, 1.0, 1)
+                .map_err(|e| format!("{name}: {e}"))?;
+            row.push(format!("![{} t = {t}]({name})", case.label));
+        }
+    }
+    Ok((!row.is_empty()).then(|| row.join(" ")))
+}
+
+/// The suite's picture times, `1, 100, 200`.
+pub fn picture_times(suite: &Suite) -> String {
+    let times: Vec<String> = suite.pictures.iter().map(|t| t.to_string()).collect();
+    times.join(", ")
+}
+
 /// The range of the tip positions over all series.
 fn series_x_range(series: &[Series]) -> Option<(f64, f64)> {
     let ys = series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
@@ -304,7 +313,7 @@ pub fn case_dir(case: &Case) -> String {
 }
 
 /// Averages `k x k` blocks, for pictures of a readable size.
-pub fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
+fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
     let (ny, nx) = a.dim();
     ndarray::Array2::from_shape_fn((ny / k, nx / k), |(j, i)| {
         let mut s = 0.0;

@@ -57,28 +57,39 @@ fn elastic_wave_recompute_schedule_matches_interpreter_bitwise() {
     assert_bitwise(&mut m, elastic_wave::SOURCE, 200, 0.02);
 }
 
+/// The fracture model with either schedule.
+fn build_fracture(recompute: bool, grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
+    if recompute {
+        fracture_recompute::build::<f64>(grid, switches)
+    } else {
+        fracture::build::<f64>(grid, switches)
+    }
+}
+
+/// Random values of the fracture model's slots: phi in [0, 1], a small temperature
+/// change, some damping, small displacements and velocities.
+fn fracture_ranges(name: &str) -> (f64, f64) {
+    match name {
+        "phi" => (0.0, 1.0),
+        "dT" => (0.0, 0.01),
+        "f" => (0.0, 0.5),
+        _ => (-0.05, 0.05),
+    }
+}
+
 #[test]
 fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
     for bits in 0..8 {
         let switches = [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0];
         for recompute in [false, true] {
             let grid = Grid::new(18, 16, 0.2, 0.2);
-            let mut m = if recompute {
-                fracture_recompute::build::<f64>(grid, &switches)
-            } else {
-                fracture::build::<f64>(grid, &switches)
-            };
+            let mut m = build_fracture(recompute, grid, &switches);
             // Exercise the constraints too: irreversibility where phi < 0.3, and a
             // hold that ends part way through the run.
             let info = m.info();
             m.set_param(info.param_index("phi_heal").unwrap(), 0.3);
             m.set_param(info.param_index("t_hold").unwrap(), 0.02);
-            randomize(&mut *m, &mut Rng::new(4 + bits), &|name| match name {
-                "phi" => (0.0, 1.0),
-                "dT" => (0.0, 0.01),
-                "f" => (0.0, 0.5),
-                _ => (-0.05, 0.05),
-            });
+            randomize(&mut *m, &mut Rng::new(4 + bits), &fracture_ranges);
             assert_bitwise(&mut *m, fracture::SOURCE, 110, 0.002);
         }
     }
@@ -97,19 +108,10 @@ fn fracture_with_traction_free_sides_matches_interpreter_bitwise() {
         for recompute in [false, true] {
             let grid = Grid::new(17, 15, 0.2, 0.2);
             let switches = [true, true, true];
-            let mut m = if recompute {
-                fracture_recompute::build::<f64>(grid, &switches)
-            } else {
-                fracture::build::<f64>(grid, &switches)
-            };
+            let mut m = build_fracture(recompute, grid, &switches);
             assert_eq!(m.info().traction, &["u"]);
             m.set_free_sides(0, FreeSides(sides));
-            randomize(&mut *m, &mut Rng::new(40 + n as u64), &|name| match name {
-                "phi" => (0.0, 1.0),
-                "dT" => (0.0, 0.01),
-                "f" => (0.0, 0.5),
-                _ => (-0.05, 0.05),
-            });
+            randomize(&mut *m, &mut Rng::new(40 + n as u64), &fracture_ranges);
             assert_bitwise(&mut *m, fracture::SOURCE, 110, 0.002);
         }
     }

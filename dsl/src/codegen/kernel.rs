@@ -369,13 +369,12 @@ pub fn traction_masks(
     members: &[u32],
     row: &Ident,
 ) -> Vec<TokenStream> {
-    let traction = prog.traction_fields();
     members
         .iter()
         .filter_map(|&m| {
+            let t = Literal::usize_unsuffixed(prog.traction_index(m as usize)?);
             let inter = &prog.intermediates[m as usize];
             let field = inter.traction_of?;
-            let t = Literal::usize_unsuffixed(traction.iter().position(|&f| f == field)?);
             let ring = &names.rings[m as usize];
             let loc = super::location(inter.location);
             let doc = format!(

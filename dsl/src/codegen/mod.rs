@@ -43,17 +43,11 @@ fn generics(names: &ModelNames) -> Generics {
 
 /// In `derived`, the statement that zeroes a stress beyond its field's free sides.
 fn derived_mask(prog: &Program, k: usize, row: &proc_macro2::Ident) -> TokenStream {
-    let inter = &prog.intermediates[k];
-    let Some(field) = inter.traction_of else {
+    let Some(t) = prog.traction_index(k) else {
         return TokenStream::new();
     };
-    let t = prog
-        .traction_fields()
-        .iter()
-        .position(|&f| f == field)
-        .unwrap_or(0);
     let t = Literal::usize_unsuffixed(t);
-    let loc = location(inter.location);
+    let loc = location(prog.intermediates[k].location);
     quote! { self.free[#t].zero_beyond(out, #row, #loc, HALO, nx, ny); }
 }
 

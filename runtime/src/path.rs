@@ -198,61 +198,6 @@ fn turn_back(track: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
     found
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn track(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, f64)> {
-        (0..2000)
-            .map(|k| {
-                let t = k as f64;
-                let x = 300.0 + 0.5 * t;
-                (t, x, f(x))
-            })
-            .collect()
-    }
-
-    #[test]
-    fn a_straight_path_is_straight() {
-        let s = analyse(&track(|x| 100.8 + 0.3 * (x / 7.0).sin())).unwrap();
-        assert_eq!(s.regime, "straight");
-        assert!(s.onset.is_none());
-        assert!((s.centre - 100.8).abs() < 0.31);
-    }
-
-    #[test]
-    fn a_growing_oscillation_gives_its_onset_wavelength_and_amplitude() {
-        // straight to x = 620, then a sine of wavelength 60 whose amplitude grows to
-        // 15 over 200 cells
-        let s = analyse(&track(|x| {
-            let a = (15.0 * (x - 620.0) / 200.0).clamp(0.0, 15.0);
-            100.0 + a * (2.0 * std::f64::consts::PI * (x - 620.0) / 60.0).sin()
-        }))
-        .unwrap();
-        assert_eq!(s.regime, "oscillating");
-        let (_, x_on) = s.onset.unwrap();
-        // the first peak that y then falls 2 cells from: a quarter wave (15 cells)
-        // past x = 620, where the amplitude is 1.1 and the next trough 3.4 deep
-        assert!(x_on > 620.0 && x_on < 680.0, "onset at {x_on}");
-        assert!((s.wavelength.unwrap() - 60.0).abs() < 1.0, "{s:?}");
-        assert!((s.amplitude.unwrap() - 15.0).abs() < 0.5, "{s:?}");
-        let (lo, hi) = s.y_range.unwrap();
-        assert!((lo - 85.0).abs() < 0.5 && (hi - 115.0).abs() < 0.5);
-        assert!(s.turn_back.is_none());
-    }
-
-    #[test]
-    fn a_tip_that_goes_back_is_seen() {
-        let mut t = track(|_| 100.0);
-        for p in t.iter_mut().skip(1000).take(80) {
-            p.1 -= 60.0 * ((p.0 - 1000.0) / 80.0 * std::f64::consts::PI).sin();
-        }
-        let (x, back) = analyse(&t).unwrap().turn_back.unwrap();
-        // 60 cells back against a tip that kept moving at 0.5 per sample: about 40 net
-        assert!((x - 800.0).abs() < 1.0 && back > 30.0, "{x} {back}");
-    }
-}
-
 /// The chapter-4 report of a suite (`measure = "path"`): `table.md` with each
 /// case's regime, onset, wavelength and amplitude beside what the source reports,
 /// and per case the path at equal scale on both axes and stretched in y.
@@ -506,4 +451,59 @@ pub fn scan_table(rows: &[String]) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn track(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, f64)> {
+        (0..2000)
+            .map(|k| {
+                let t = k as f64;
+                let x = 300.0 + 0.5 * t;
+                (t, x, f(x))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_straight_path_is_straight() {
+        let s = analyse(&track(|x| 100.8 + 0.3 * (x / 7.0).sin())).unwrap();
+        assert_eq!(s.regime, "straight");
+        assert!(s.onset.is_none());
+        assert!((s.centre - 100.8).abs() < 0.31);
+    }
+
+    #[test]
+    fn a_growing_oscillation_gives_its_onset_wavelength_and_amplitude() {
+        // straight to x = 620, then a sine of wavelength 60 whose amplitude grows to
+        // 15 over 200 cells
+        let s = analyse(&track(|x| {
+            let a = (15.0 * (x - 620.0) / 200.0).clamp(0.0, 15.0);
+            100.0 + a * (2.0 * std::f64::consts::PI * (x - 620.0) / 60.0).sin()
+        }))
+        .unwrap();
+        assert_eq!(s.regime, "oscillating");
+        let (_, x_on) = s.onset.unwrap();
+        // the first peak that y then falls 2 cells from: a quarter wave (15 cells)
+        // past x = 620, where the amplitude is 1.1 and the next trough 3.4 deep
+        assert!(x_on > 620.0 && x_on < 680.0, "onset at {x_on}");
+        assert!((s.wavelength.unwrap() - 60.0).abs() < 1.0, "{s:?}");
+        assert!((s.amplitude.unwrap() - 15.0).abs() < 0.5, "{s:?}");
+        let (lo, hi) = s.y_range.unwrap();
+        assert!((lo - 85.0).abs() < 0.5 && (hi - 115.0).abs() < 0.5);
+        assert!(s.turn_back.is_none());
+    }
+
+    #[test]
+    fn a_tip_that_goes_back_is_seen() {
+        let mut t = track(|_| 100.0);
+        for p in t.iter_mut().skip(1000).take(80) {
+            p.1 -= 60.0 * ((p.0 - 1000.0) / 80.0 * std::f64::consts::PI).sin();
+        }
+        let (x, back) = analyse(&t).unwrap().turn_back.unwrap();
+        // 60 cells back against a tip that kept moving at 0.5 per sample: about 40 net
+        assert!((x - 800.0).abs() < 1.0 && back > 30.0, "{x} {back}");
+    }
 }

@@ -35,9 +35,14 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Runs a scene file and writes its outputs.
+    /// Runs a scene file and writes its outputs (or continues a run: `--resume DIR`).
     Run {
-        scene: PathBuf,
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
+        /// Continues the run in DIR from its newest whole checkpoint (the scene and
+        /// settings are the ones stored in it; `--t-end` may extend it).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "set", "force"])]
+        resume: Option<PathBuf>,
         /// Output folder (default: out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -120,7 +125,8 @@ enum Command {
 pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
     let cli = Cli::parse();
     let command = cli.command.unwrap_or(Command::Run {
-        scene: default_scene.to_path_buf(),
+        scene: Some(default_scene.to_path_buf()),
+        resume: None,
         out: None,
         t_end: None,
         threads: None,
@@ -131,6 +137,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
     match command {
         Command::Run {
             scene,
+            resume,
             out,
             t_end,
             threads,
@@ -146,7 +153,11 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: cannot start {n} threads: {e}");
                 return 2;
             }
+            if let Some(dir) = resume {
+                return resume_run(models, &dir, t_end, !quiet);
+            }
             let Ok(set) = parse_sets(&set) else { return 2 };
+            let scene = scene.expect("clap requires a scene without --resume");
             run_scene(models, &scene, out, t_end, !quiet, force, &set)
         }
         Command::Reproduce {
@@ -412,6 +423,16 @@ fn load<'a>(
         eprint!("{e}");
         1
     })?;
+    let entry = entry_for(models, &scene, path)?;
+    Ok((scene, entry))
+}
+
+/// The model a scene is for, among the binary's.
+fn entry_for<'a>(
+    models: &'a [ModelEntry],
+    scene: &Scene,
+    path: &std::path::Path,
+) -> Result<&'a ModelEntry, i32> {
     let name = scene.spec.model.get_ref().clone();
     let Some(entry) = models.iter().find(|m| m.info.name == name) else {
         eprintln!(
@@ -421,7 +442,7 @@ fn load<'a>(
         );
         return Err(2);
     };
-    Ok((scene, entry))
+    Ok(entry)
 }
 
 fn check(entry: &ModelEntry, scene: &Scene, force: bool) -> Result<Vec<String>, String> {
@@ -444,10 +465,85 @@ fn run_scene(
     force: bool,
     set: &[(String, f64)],
 ) -> i32 {
-    let (mut scene, entry) = match load(models, path) {
+    let (scene, entry) = match load(models, path) {
         Ok(x) => x,
         Err(code) => return code,
     };
+    let provenance = crate::checkpoint::Provenance {
+        scene_name: path.display().to_string(),
+        scene_text: scene.file.text.clone(),
+        sets: set.to_vec(),
+        t_end,
+        force,
+    };
+    let stem = path
+        .file_stem()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    execute(entry, scene, provenance, out, progress, None)
+}
+
+/// Continues the run in `dir` from its newest whole checkpoint.
+fn resume_run(
+    models: &[ModelEntry],
+    dir: &std::path::Path,
+    t_end: Option<f64>,
+    progress: bool,
+) -> i32 {
+    let (ckpt, skipped) = match crate::checkpoint::latest(dir) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: cannot resume: {e}");
+            return 1;
+        }
+    };
+    for s in skipped {
+        eprintln!("warning: {s}");
+    }
+    let mut provenance = ckpt.header.provenance.clone();
+    if t_end.is_some() {
+        provenance.t_end = t_end;
+    }
+    let path = std::path::Path::new(&provenance.scene_name);
+    let scene = match Scene::parse(&provenance.scene_name, &provenance.scene_text) {
+        Ok(s) => s,
+        Err(e) => {
+            eprint!("{e}");
+            return 1;
+        }
+    };
+    let entry = match entry_for(models, &scene, path) {
+        Ok(e) => e,
+        Err(code) => return code,
+    };
+    eprintln!(
+        "resuming from {} (step {}, t = {})",
+        ckpt.path.display(),
+        ckpt.header.step,
+        ckpt.header.time
+    );
+    execute(
+        entry,
+        scene,
+        provenance,
+        dir.to_path_buf(),
+        progress,
+        Some(ckpt),
+    )
+}
+
+/// Applies the settings of `provenance` to the scene, checks it, and runs it.
+fn execute(
+    entry: &ModelEntry,
+    mut scene: Scene,
+    provenance: crate::checkpoint::Provenance,
+    out: PathBuf,
+    progress: bool,
+    resume: Option<crate::checkpoint::Checkpoint>,
+) -> i32 {
+    let path = std::path::PathBuf::from(&provenance.scene_name);
+    let path = path.as_path();
+    let (set, t_end, force) = (&provenance.sets, provenance.t_end, provenance.force);
     for (name, value) in set {
         // A constant of the scene first (schedules and initial conditions read
         // them), then a parameter of the model.
@@ -487,14 +583,12 @@ fn run_scene(
             return 1;
         }
     }
-    let stem = path
-        .file_stem()
-        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-    let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
     let opts = RunOptions {
         out: out.clone(),
         t_end,
         progress,
+        provenance: provenance.clone(),
+        resume,
     };
     eprintln!(
         "running {} ({}) into {}",

@@ -26,6 +26,7 @@ pub use traction::FreeSides;
 /// Re-exported for generated code, so a model crate needs no direct dependency.
 pub use ndarray;
 pub use rayon;
+pub mod checkpoint;
 pub mod cli;
 pub mod expression;
 pub mod output;

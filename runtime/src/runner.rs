@@ -4,10 +4,11 @@
 //! that blows up or is stopped still leaves its tip record and snapshots; the
 //! summary says how it ended.
 
+use crate::checkpoint::{self, Checkpoint, Provenance, State};
 use crate::output::{VtkArray, write_npy, write_png, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
-use crate::time_loop::check_finite;
+use crate::time_loop::{check_band, check_finite};
 use crate::tip::{SpeedFit, Tip, energy_peak, find_tip, fit_speed};
 use crate::window::shift_left;
 use ndarray::Array2;
@@ -22,6 +23,10 @@ pub struct RunOptions {
     /// Overrides the scene's end time.
     pub t_end: Option<f64>,
     pub progress: bool,
+    /// How the run was started, stored in its checkpoints.
+    pub provenance: Provenance,
+    /// Continue from this checkpoint instead of the scene's initial state.
+    pub resume: Option<Checkpoint>,
 }
 
 #[derive(Serialize, Debug, Clone)]
@@ -141,9 +146,37 @@ fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
             .unwrap_or_default();
         let snapshot =
             name.contains("_t") && [".png", ".npy", ".vti"].iter().any(|e| name.ends_with(e));
-        if name == "tip.csv" || name == "summary.json" || name == "stability.txt" || snapshot {
+        let saved = (name.starts_with("checkpoint_") && name.ends_with(".ckpt"))
+            || name.starts_with("last_good");
+        if name == "tip.csv"
+            || name == "summary.json"
+            || name == "stability.txt"
+            || snapshot
+            || saved
+        {
             std::fs::remove_file(&path)?;
         }
+    }
+    Ok(())
+}
+
+/// Writes the last state that passed the watchdog: as a checkpoint
+/// (`last_good.ckpt`, readable with [`checkpoint::decode`]) and each array's
+/// interior as `last_good_<slot>.npy`.
+fn write_last_good(
+    dir: &Path,
+    header: &checkpoint::Header,
+    state: &State,
+    ny: usize,
+) -> std::io::Result<()> {
+    checkpoint::write_atomic(dir, "last_good.ckpt", &checkpoint::encode(header, state))?;
+    for (a, data) in state.arrays.iter().zip(&state.data) {
+        let h = (a.rows - ny) / 2;
+        let full =
+            Array2::from_shape_vec((a.rows, a.cols), data.clone()).expect("the array's own shape");
+        let interior = full.slice(ndarray::s![h..a.rows - h, h..a.cols - h]);
+        let p = dir.join(format!("last_good_{}.npy", a.slot.replace('.', "_")));
+        write_npy(&p, interior)?;
     }
     Ok(())
 }
@@ -194,14 +227,68 @@ pub fn run<T: Real>(
         .map(|&t| ((t / dt).round() as u64, t))
         .collect();
     std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
-    remove_stale_outputs(&opts.out).map_err(|e| io_fail("an old output in", &opts.out, e))?;
+    // A resumed run keeps what the folder holds: the snapshots before the
+    // checkpoint are the ones this run would write, later ones are rewritten.
+    if opts.resume.is_none() {
+        remove_stale_outputs(&opts.out).map_err(|e| io_fail("an old output in", &opts.out, e))?;
+    }
     let grid = *setup.model.grid();
     let info = setup.model.info();
+    let fail = |message: String| RunFailure {
+        message,
+        summary: None,
+    };
+    let (n0, mut shifts, mut step_seconds) = match &opts.resume {
+        None => (0, 0, 0.0),
+        Some(c) => {
+            let h = &c.header;
+            if h.model != info.name || h.precision != T::NAME {
+                return Err(fail(format!(
+                    "{} is a checkpoint of model `{}` in {}, not of `{}` in {}",
+                    c.path.display(),
+                    h.model,
+                    h.precision,
+                    info.name,
+                    T::NAME
+                )));
+            }
+            State {
+                arrays: h.arrays.clone(),
+                data: c.data.clone(),
+            }
+            .restore(&mut *setup.model)
+            .map_err(|e| fail(format!("cannot resume from {}: {e}", c.path.display())))?;
+            (h.step, h.shifts, h.step_seconds)
+        }
+    };
+    let ckpt_every = {
+        let every = spec.checkpoint.every.unwrap_or(t_end / 10.0);
+        if every > 0.0 {
+            ((every / dt).round() as u64).max(1)
+        } else {
+            0
+        }
+    };
+    let bands: Vec<(usize, f64, f64)> = spec
+        .time
+        .band
+        .iter()
+        .filter_map(|(name, [lo, hi])| info.slot_index(name.get_ref()).map(|k| (k, *lo, *hi)))
+        .collect();
     let tip_path = opts.out.join("tip.csv");
     let schedule = scene.schedule(info);
     let scheduled: Vec<&str> = schedule.iter().map(|s| info.params[s.param].name).collect();
     let mut rec = Recorder::new(&opts.out, spec.output.tip.is_some(), &scheduled)
         .map_err(|e| io_fail("the tip record", &tip_path, e))?;
+    if let Some(c) = &opts.resume {
+        // The tip record up to the checkpoint, row for row as first written.
+        for (t, tip) in &c.header.track {
+            let values: Vec<f64> = schedule.iter().map(|s| s.value.eval(&[*t])).collect();
+            rec.push(*t, *tip, &values)
+                .map_err(|e| io_fail("the tip record", &tip_path, e))?;
+        }
+        rec.max_energy = c.header.max_energy;
+    }
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(steps);
         b.set_style(
@@ -210,17 +297,17 @@ pub fn run<T: Real>(
             )
             .expect("valid template"),
         );
+        b.set_position(n0);
+        b.reset_eta();
         Some(b)
     } else {
         None
     };
     let started = Instant::now();
-    let mut step_seconds = 0.0;
     let mut status = "finished".to_string();
     let mut message = None;
-    let mut done = 0u64;
+    let mut done = n0;
     let tip_spec = spec.output.tip.clone();
-    let mut shifts = 0u64;
     // Tips are reported in material coordinates: window x plus the columns shifted.
     let observe = |setup: &Setup<T>,
                    n: u64,
@@ -346,8 +433,32 @@ pub fn run<T: Real>(
         .as_ref()
         .and_then(|w| crate::window::Fill::parse(&w.fill))
         .unwrap_or(crate::window::Fill::Copy);
-    observe(&setup, 0, 0, &mut rec)?;
-    for n in 0..steps {
+    let header = |step: u64, shifts: u64, step_seconds: f64, rec: &Recorder, track: usize| {
+        checkpoint::Header {
+            model: info.name.to_string(),
+            precision: T::NAME.to_string(),
+            provenance: opts.provenance.clone(),
+            step,
+            time: step as f64 * dt,
+            shifts,
+            step_seconds,
+            track: rec.track[..track].to_vec(),
+            max_energy: rec.max_energy,
+            arrays: Vec::new(),
+        }
+    };
+    if opts.resume.is_none() {
+        observe(&setup, 0, 0, &mut rec)?;
+    }
+    // The state at the last check that passed, written out if a later one fails.
+    let mut good = (
+        n0,
+        shifts,
+        rec.track.len(),
+        rec.max_energy,
+        State::capture(&*setup.model),
+    );
+    for n in n0..steps {
         let t = n as f64 * dt;
         if let Some((name, v)) = schedule
             .iter()
@@ -378,18 +489,44 @@ pub fn run<T: Real>(
         // Every step that writes output is checked first, with fresh halos: no
         // output is ever written from a field that is not finite.
         let output = done % every == 0 || done == steps || snap_steps.iter().any(|s| s.0 == done);
-        let check = output || done % spec.time.check_every.max(1) == 0;
+        let save = ckpt_every > 0 && (done % ckpt_every == 0 || done == steps);
+        let check = output || save || done % spec.time.check_every.max(1) == 0;
         if check {
             setup.boundaries.apply(&mut *setup.model);
-            if let Err(b) = check_finite(&*setup.model, done, done as f64 * dt) {
-                status = "blew_up".into();
+            let failed = match check_finite(&*setup.model, done, done as f64 * dt) {
+                Err(b) => Some(("blew_up", b.to_string())),
+                Ok(()) => bands.iter().find_map(|&(k, lo, hi)| {
+                    check_band(&*setup.model, k, lo, hi, done, done as f64 * dt)
+                        .map(|e| ("left_band", e))
+                }),
+            };
+            if let Some((what, e)) = failed {
+                status = what.into();
+                let (step, sh, track, energy, state) = &good;
+                rec.max_energy = *energy;
+                let h = header(*step, *sh, step_seconds, &rec, *track);
+                let kept = match write_last_good(&opts.out, &h, state, grid.ny) {
+                    Ok(()) => format!(
+                        " The last good state (step {step}, t = {}) is in {}/last_good.ckpt and last_good_*.npy.",
+                        *step as f64 * dt,
+                        opts.out.display()
+                    ),
+                    Err(e) => format!(" The last good state could not be written: {e}."),
+                };
                 message = Some(format!(
-                    "{b}. Everything written before this step was checked finite and is kept in {}. \
+                    "{e}. Everything written before this step was checked first and is kept in {}.{kept} \
                      A smaller time step or a gentler load may help.",
                     opts.out.display()
                 ));
                 break;
             }
+            good = (
+                done,
+                shifts,
+                rec.track.len(),
+                rec.max_energy,
+                State::capture(&*setup.model),
+            );
         }
         if output {
             let tip = match observe(&setup, done, shifts, &mut rec) {
@@ -410,6 +547,17 @@ pub fn run<T: Real>(
                 && p.x > limit
             {
                 status = "stopped: the tip passed stop.tip_x_beyond".into();
+                break;
+            }
+        }
+        if save {
+            let h = header(done, shifts, step_seconds, &rec, rec.track.len());
+            if let Err(e) = checkpoint::write(&opts.out, &h, &good.4, spec.checkpoint.keep) {
+                status = "io_error".into();
+                message = Some(format!(
+                    "cannot write the checkpoint of step {done} in {}: {e}",
+                    opts.out.display()
+                ));
                 break;
             }
         }

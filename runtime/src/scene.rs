@@ -55,6 +55,23 @@ pub struct SceneSpec {
     /// move one column left.
     #[serde(default)]
     pub window: Option<WindowSpec>,
+    /// Periodic checkpoints a run can be resumed from (`stagger run --resume DIR`).
+    #[serde(default)]
+    pub checkpoint: CheckpointSpec,
+}
+
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointSpec {
+    /// Model time between checkpoints; default a tenth of the run; `0` turns them off.
+    pub every: Option<f64>,
+    /// How many of the newest checkpoints to keep (default 2, at least 1).
+    #[serde(default = "default_keep")]
+    pub keep: usize,
+}
+
+fn default_keep() -> usize {
+    2
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -90,6 +107,10 @@ pub struct TimeSpec {
     /// Steps between checks that every field is finite.
     #[serde(default = "default_check_every")]
     pub check_every: u64,
+    /// Ranges the watchdog holds slots to at each check, as well as finiteness:
+    /// `band = { phi = [-0.5, 1.5] }`. A slot leaving its band stops the run.
+    #[serde(default)]
+    pub band: BTreeMap<Spanned<String>, [f64; 2]>,
 }
 
 fn default_check_every() -> u64 {
@@ -525,6 +546,52 @@ impl Scene {
                 locate_in_value(&mut d, &self.file.text, text);
                 errors.push(d);
             }
+        }
+        for (name, [lo, hi]) in &s.time.band {
+            if info.slot_index(name.get_ref()).is_none() {
+                errors.push(unknown(name, "slot", info.slots.iter().map(|p| p.name)));
+            } else if !(lo < hi) {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(name),
+                        format!(
+                            "the band of `{}` needs lower < upper, not [{lo}, {hi}]",
+                            name.get_ref()
+                        ),
+                    )
+                    .label("this band"),
+                );
+            }
+        }
+        if s.time.check_every == 0 {
+            errors.push(self.whole("time.check_every must be at least one step", "check_every"));
+        }
+        if let Some(&t) = s
+            .output
+            .snapshots
+            .iter()
+            .find(|t| t.is_finite() && **t > s.time.t_end)
+        {
+            errors.push(self.whole(
+                &format!(
+                    "output.snapshots has t = {t}, after the end of the run (time.t_end = {})",
+                    s.time.t_end
+                ),
+                "snapshots",
+            ));
+        }
+        if s.checkpoint
+            .every
+            .is_some_and(|e| !(e >= 0.0 && e.is_finite()))
+        {
+            errors.push(self.whole(
+                "checkpoint.every must be a model time >= 0 (0 turns checkpoints off)",
+                "[checkpoint]",
+            ));
+        }
+        if s.checkpoint.keep == 0 {
+            errors.push(self.whole("checkpoint.keep must be at least 1", "[checkpoint]"));
         }
         if let Some(w) = &s.window {
             if w.every == 0 {

@@ -61,6 +61,31 @@ pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Resu
     found.map_or(Ok(()), Err)
 }
 
+/// The first interior value of slot `slot` outside `[lo, hi]`, as a message that
+/// names the slot, the point, the value, the step and the time.
+pub fn check_band<T: Real>(
+    model: &dyn Model<T>,
+    slot: usize,
+    lo: f64,
+    hi: f64,
+    step: u64,
+    time: f64,
+) -> Option<String> {
+    let f = model.slot(slot)?;
+    if !f.is_allocated() {
+        return None;
+    }
+    let (j, i, v) = f
+        .interior()
+        .indexed_iter()
+        .map(|((j, i), v)| (j, i, v.as_f64()))
+        .find(|(_, _, v)| !(*v >= lo && *v <= hi))?;
+    Some(format!(
+        "`{}` left its band [{lo}, {hi}]: it is {v} at point ({i}, {j}) after step {step} (t = {time:.6})",
+        model.info().slots[slot].name
+    ))
+}
+
 /// Runs `steps` steps of size `dt` from time `t0` (`t = t0 + n dt`, computed from
 /// the step count so it does not drift), filling halos before each step and after
 /// the last. Checks every `check_every` steps (and after the last) that the fields

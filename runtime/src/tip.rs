@@ -7,7 +7,7 @@
 use ndarray::ArrayView2;
 use serde::Serialize;
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Tip {
     /// Rightmost crossing of the level, interpolated between points.
     pub x: f64,

@@ -1,0 +1,284 @@
+//! Nothing a run computed is lost, and results do not depend on how it ran:
+//! a run killed with SIGKILL and resumed from its checkpoint ends bitwise equal to
+//! an uninterrupted one; a damaged checkpoint is skipped for the one before it;
+//! one and two threads give identical fields; the watchdog stops a run whose
+//! phase field leaves its band and writes the last good state.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_stagger");
+
+/// The shortened chapter-3 scene of the end-to-end test, with every state array
+/// written at the end and a checkpoint every time unit (500 steps).
+fn scene(dir: &Path, extra: &str) -> PathBuf {
+    let text = include_str!("../scenes/ch3_eta20.toml")
+        .replace("nx = 800", "nx = 160")
+        .replace("ny = 400", "ny = 80")
+        .replace("eta = 20", "eta = 8")
+        .replace("t_hold = 5.0", "t_hold = 1.0")
+        .replace("t_end = 320", "t_end = 12")
+        .replace(
+            "snapshots = [1, 50, 100, 150, 200, 250, 300]",
+            "snapshots = [12]",
+        )
+        .replace("tip_x_beyond = 790", "tip_x_beyond = 150")
+        .replace(
+            "npy = [\"phi\"]",
+            "npy = [\"phi\", \"u.x\", \"u.y\", \"v.x\", \"v.y\"]",
+        );
+    assert!(
+        text.contains("npy = [\"phi\", \"u.x\""),
+        "the scene lists npy outputs"
+    );
+    let path = dir.join("short.toml");
+    std::fs::write(&path, format!("{text}\n[checkpoint]\nevery = 1.0\n{extra}")).unwrap();
+    path
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stagger-rel-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stagger(args: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn run(scene: &Path, out: &Path, threads: &str) {
+    let o = stagger(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        threads,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The arrays and the tip record of a finished run, byte for byte.
+fn results(out: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            (n.ends_with(".npy") && n.contains("_t")) || n == "tip.csv"
+        })
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    assert_eq!(
+        files.len(),
+        6,
+        "five arrays and the tip record in {}",
+        out.display()
+    );
+    files
+}
+
+fn same(a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)], what: &str) {
+    assert_eq!(a.len(), b.len());
+    for ((na, da), (nb, db)) in a.iter().zip(b) {
+        assert_eq!(na, nb);
+        assert!(da == db, "{na} differs: {what}");
+    }
+}
+
+fn checkpoints(out: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(out)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "ckpt"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
+    let dir = tmp("resume");
+    let scene = scene(&dir, "");
+    let whole = dir.join("whole");
+    run(&scene, &whole, "1");
+    let reference = results(&whole);
+
+    // Kill with SIGKILL once the third checkpoint is on disk (t = 3 of 12).
+    let killed = dir.join("killed");
+    let mut child = Command::new(BIN)
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            killed.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--threads", "2"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !killed.join("checkpoint_000000001500.ckpt").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was killed"
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "no checkpoint after 300 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    assert!(
+        !killed.join("summary.json").exists(),
+        "the run finished before the kill"
+    );
+    let o = stagger(&[
+        "run",
+        "--resume",
+        killed.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("resuming from"), "{err}");
+    same(
+        &reference,
+        &results(&killed),
+        "killed at t >= 3 and resumed",
+    );
+
+    // A run to t = 8, whose newest checkpoint (t = 8) is then damaged: resuming to
+    // t = 12 skips it with a warning, continues from t = 7, and ends the same.
+    let damaged = dir.join("damaged");
+    let o = stagger(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        damaged.to_str().unwrap(),
+        "--quiet",
+        "--t-end",
+        "8",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ck = checkpoints(&damaged);
+    assert_eq!(ck.len(), 2, "keep = 2 checkpoints: {ck:?}");
+    let newest = ck.last().unwrap();
+    let mut bytes = std::fs::read(newest).unwrap();
+    let k = bytes.len() / 2;
+    bytes[k] ^= 0x01;
+    std::fs::write(newest, bytes).unwrap();
+    let o = stagger(&[
+        "run",
+        "--resume",
+        damaged.to_str().unwrap(),
+        "--quiet",
+        "--t-end",
+        "12",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("skipped") && err.contains("checksum") && err.contains("step 3500"),
+        "the damaged checkpoint is reported and the one before it used:\n{err}"
+    );
+    same(
+        &reference,
+        &results(&damaged),
+        "resumed past a damaged checkpoint",
+    );
+
+    // Nothing to resume from: a clear refusal, not a panic.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = stagger(&["run", "--resume", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no usable checkpoint"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_equal_results() {
+    let dir = tmp("threads");
+    let scene = scene(&dir, "");
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    run(&scene, &one, "1");
+    run(&scene, &two, "2");
+    same(&results(&one), &results(&two), "1 thread against 2");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_state() {
+    let dir = tmp("band");
+    // Over-loaded (eta = 60, three times the branching load) and without the
+    // bound 0 <= phi <= 1: once released at t_hold = 1 the phase field runs away
+    // (left alone it is NaN by step 550). Checked every 5 steps, it leaves the
+    // band [-0.5, 1.5] a few steps after the release, before anything is NaN.
+    let scene = scene(&dir, "").to_str().unwrap().to_string();
+    let text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("eta = 8", "eta = 60")
+        .replace("bounded = true", "bounded = false")
+        .replace(
+            "[time]",
+            "[time]\ncheck_every = 5\nband = { phi = [-0.5, 1.5] }",
+        );
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let o = stagger(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("`phi` left its band [-0.5, 1.5]") && err.contains("after step"),
+        "{err}"
+    );
+    assert!(err.contains("last_good.ckpt"), "{err}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(s["status"], "left_band", "{summary}");
+    let failed = s["steps"].as_u64().unwrap();
+    assert!(
+        failed > 500,
+        "failed at step {failed}, before the release at step 500"
+    );
+    // The last good state reads back whole, is the check before the failing one,
+    // and is inside the band.
+    let bytes = std::fs::read(out.join("last_good.ckpt")).unwrap();
+    let c = stagger_runtime::checkpoint::decode(Path::new("last_good.ckpt"), &bytes).unwrap();
+    assert_eq!(c.header.step + 5, failed);
+    let phi = &c.data[c
+        .header
+        .arrays
+        .iter()
+        .position(|a| a.slot == "phi")
+        .unwrap()];
+    assert!(phi.iter().all(|v| (-0.5..=1.5).contains(v)));
+    assert!(out.join("last_good_phi.npy").exists());
+    // Every row of the tip record was written from a checked state: all finite.
+    let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
+    assert!(
+        !tip.to_lowercase().contains("nan") && !tip.contains("inf"),
+        "{tip}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -12,6 +12,7 @@ struct ModelParser;
 
 /// Parses a model file. A syntax error stops parsing, so at most one is reported.
 pub fn parse(text: &str) -> Result<Model, Diagnostic> {
+    pest::set_error_detail(true);
     let mut pairs = ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     let mut inner = file.into_inner();
@@ -35,6 +36,7 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
 /// Parses a lone expression in the model language (scene files use these for
 /// initial conditions). Spans are byte offsets into `text`.
 pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
+    pest::set_error_detail(true);
     let mut pairs =
         ModelParser::parse(Rule::expression, text).map_err(|e| syntax_error(e, text))?;
     let top = pairs.next().expect("the expression rule yields one pair");
@@ -43,17 +45,42 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
 }
 
 fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
-    let (start, end) = match e.location {
-        // One character, however many bytes it takes.
-        pest::error::InputLocation::Pos(p) => (
+    // One character, however many bytes it takes.
+    let one = |p: usize| {
+        (
             p,
             p + text
                 .get(p..)
                 .and_then(|r| r.chars().next())
                 .map_or(1, char::len_utf8),
-        ),
+        )
+    };
+    let (start, end) = match e.location {
+        pest::error::InputLocation::Pos(p) => one(p),
         pest::error::InputLocation::Span((s, t)) => (s, t),
     };
+    // Pest reports the furthest position a *rule* was tried at; a statement that
+    // fails at a literal (`param D 1`, missing `=`) then points at the statement's
+    // start. The detailed attempts know the furthest position of any token: where
+    // the text really stops making sense, and what would have fitted there.
+    if let Some(a) = e.parse_attempts()
+        && a.max_position > start
+    {
+        let mut tokens: Vec<String> = a
+            .expected_tokens()
+            .iter()
+            .map(|t| t.to_string())
+            .filter(|t| PUNCTUATION.contains(&t.as_str()))
+            .map(|t| format!("`{t}`"))
+            .collect();
+        tokens.sort();
+        tokens.dedup();
+        if !tokens.is_empty() {
+            let (s, t) = one(a.max_position);
+            return Diagnostic::new(ErrorKind::Syntax, Span::new(s, t), "syntax error")
+                .label(format!("expected {}", join_or(&tokens)));
+        }
+    }
     let expected = match &e.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => {
             let mut names: Vec<String> = positives
@@ -71,7 +98,52 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
     } else {
         format!("expected {}", join_or(&expected))
     };
-    Diagnostic::new(ErrorKind::Syntax, Span::new(start, end), "syntax error").label(label)
+    let d = Diagnostic::new(ErrorKind::Syntax, Span::new(start, end), "syntax error").label(label);
+    let d = match text.get(start..).and_then(|r| r.chars().next()) {
+        Some(c) if !c.is_ascii() => d.help(format!(
+            "`{c}` (U+{:04X}) is not part of the language: model files are plain ASCII outside comments and doc strings",
+            c as u32
+        )),
+        Some('"') => d.help("a doc string opens and closes with `\"` on the same line"),
+        _ => d,
+    };
+    match unclosed_paren(&text[..start.min(text.len())]) {
+        Some(p) => d.note(Span::new(p, p + 1), "this `(` is not closed"),
+        None => d,
+    }
+}
+
+/// The grammar's punctuation: what a statement may lack where it stops parsing.
+const PUNCTUATION: &[&str] = &["=", ",", ":", "(", ")", "[", "]", "@", "^", "/", "d("];
+
+/// The innermost `(` of `text` left open (comments and doc strings skipped).
+fn unclosed_paren(text: &str) -> Option<usize> {
+    let mut open = Vec::new();
+    let mut chars = text.char_indices();
+    while let Some((k, c)) = chars.next() {
+        match c {
+            '#' => {
+                for (_, c) in chars.by_ref() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '"' => {
+                for (_, c) in chars.by_ref() {
+                    if c == '"' || c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '(' => open.push(k),
+            ')' => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    open.pop()
 }
 
 fn join_or(names: &[String]) -> String {

@@ -76,21 +76,35 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
     // The energy at which the reaction limit binds is quoted, not enforced: a
     // run that reaches it blows up and is reported.
     let l = limits(lambda, mu, d, ec, g.dx, g.dy, ec);
-    let (line, col) = scene.file.line_col(scene.spec.time.dt.span().start);
-    let at = format!("{}:{line}:{col}", scene.file.name);
+    let refuse = |message: String, label: &str| {
+        Err(scene.render_error(
+            scene.spec.time.dt.span(),
+            &message,
+            label,
+            Some("a smaller time step, or `--force` to run it anyway"),
+        ))
+    };
     // Written so that a limit that is NaN (a negative modulus) refuses too.
     if !(dt <= l.elastic) {
-        return Err(format!(
-            "{at}: time step {dt} is past the stability limit {:.4} of the elastic waves (dx / c_p, c_p = sqrt(lambda + 2 mu) = {:.4})",
-            l.elastic,
-            (lambda + 2.0 * mu).sqrt()
-        ));
+        return refuse(
+            format!(
+                "time step {dt} is past the stability limit {:.4} of the elastic waves",
+                l.elastic
+            ),
+            &format!(
+                "dt > dx / c_p, c_p = sqrt(lambda + 2 mu) = {:.4}",
+                (lambda + 2.0 * mu).sqrt()
+            ),
+        );
     }
     if !(dt <= l.diffusion) {
-        return Err(format!(
-            "{at}: time step {dt} is past the stability limit {:.4} of phase-field diffusion (3 dx^2 / (8 D))",
-            l.diffusion
-        ));
+        return refuse(
+            format!(
+                "time step {dt} is past the stability limit {:.4} of phase-field diffusion",
+                l.diffusion
+            ),
+            "dt > 3 dx^2 / (8 D), the nine-point Laplacian's limit",
+        );
     }
     let e_max =
         ((2.0 / dt - 16.0 * d / (3.0 * g.dx.min(g.dy).powi(2)) - 0.5) / (6.0 * mu) + ec).max(0.0);

@@ -15,7 +15,7 @@ pub struct ModelEntry {
     /// The generated IR, for `describe`.
     pub ir: &'static str,
     /// Model-specific checks of a scene before it runs (a time step past a
-    /// stability limit): `Err` explains what is wrong.
+    /// stability limit): `Err` is the rendered error (see [`Scene::render_error`]).
     pub check: Option<fn(&Scene) -> Result<Vec<String>, String>>,
     /// After a run, the time step against the stability limits at the largest
     /// energy density the run saw (written to `stability.txt`).
@@ -110,8 +110,10 @@ enum Command {
         #[arg(long)]
         results: Option<PathBuf>,
     },
-    /// Checks a scene file without running it.
-    Check { scene: PathBuf },
+    /// Checks a model file (`.pf`: every error in it, with line, column and caret)
+    /// or a scene file (against its model, with the stability limits) without
+    /// running anything.
+    Check { file: PathBuf },
     /// Prints what a model declares, or its stencil IR.
     Describe {
         model: String,
@@ -264,7 +266,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let out = out.unwrap_or_else(|| default_out(&suite));
             write_report(&s, &out, results)
         }
-        Command::Check { scene } => match load(models, &scene) {
+        Command::Check { file } if file.extension().is_some_and(|e| e == "pf") => {
+            check_model_file(&file)
+        }
+        Command::Check { file: scene } => match load(models, &scene) {
             Ok((s, entry)) => {
                 if let Err(e) = s.check(entry.info) {
                     eprint!("{e}");
@@ -273,7 +278,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 let notes = match check(entry, &s, false) {
                     Ok(n) => n,
                     Err(e) => {
-                        eprintln!("{e}");
+                        eprint!("{e}");
                         return 1;
                     }
                 };
@@ -307,6 +312,38 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 describe(entry.info);
             }
             0
+        }
+    }
+}
+
+/// `check` of a model file: parses, expands, places and schedules it (no Rust is
+/// generated or compiled) and prints every error or a one-line description.
+fn check_model_file(path: &std::path::Path) -> i32 {
+    let name = path.display().to_string();
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read model file {name}: {e}");
+            return 1;
+        }
+    };
+    match stagger_dsl::compile(&name, &text, stagger_dsl::schedule::Strategy::Fused) {
+        Ok(c) => {
+            let p = &c.program;
+            println!(
+                "{name}: ok (model `{}`: {} fields, {} arrays, {} parameters, {} switches, {} updates)",
+                c.module.name,
+                p.fields.len(),
+                p.slots.len(),
+                p.params.len(),
+                p.switches.len(),
+                p.updates.len()
+            );
+            0
+        }
+        Err(d) => {
+            eprint!("{}", d.render());
+            1
         }
     }
 }
@@ -435,10 +472,15 @@ fn entry_for<'a>(
 ) -> Result<&'a ModelEntry, i32> {
     let name = scene.spec.model.get_ref().clone();
     let Some(entry) = models.iter().find(|m| m.info.name == name) else {
-        eprintln!(
-            "error: scene {} is for model `{name}`, which this binary does not have ({})",
-            path.display(),
-            names(models)
+        let _ = path;
+        eprint!(
+            "{}",
+            scene.render_error(
+                scene.spec.model.span(),
+                &format!("this binary has no model `{name}`"),
+                "unknown model",
+                Some(&format!("the models it has: {}", names(models))),
+            )
         );
         return Err(2);
     };
@@ -449,8 +491,8 @@ fn check(entry: &ModelEntry, scene: &Scene, force: bool) -> Result<Vec<String>, 
     match entry.check {
         Some(f) => match f(scene) {
             Ok(notes) => Ok(notes),
-            Err(e) if force => Ok(vec![format!("warning (--force): {e}")]),
-            Err(e) => Err(format!("error: {e}\n(run with --force to try anyway)")),
+            Err(e) if force => Ok(vec![format!("warning (--force), running anyway: {e}")]),
+            Err(e) => Err(e),
         },
         None => Ok(Vec::new()),
     }
@@ -579,7 +621,7 @@ fn execute(
             }
         }
         Err(e) => {
-            eprintln!("{e}");
+            eprint!("{e}");
             return 1;
         }
     }

@@ -60,7 +60,7 @@ pub struct SceneSpec {
     pub checkpoint: CheckpointSpec,
 }
 
-#[derive(Deserialize, Debug, Clone, Default)]
+#[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct CheckpointSpec {
     /// Model time between checkpoints; default a tenth of the run; `0` turns them off.
@@ -72,6 +72,15 @@ pub struct CheckpointSpec {
 
 fn default_keep() -> usize {
     2
+}
+
+impl Default for CheckpointSpec {
+    fn default() -> Self {
+        CheckpointSpec {
+            every: None,
+            keep: default_keep(),
+        }
+    }
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -284,6 +293,26 @@ impl Scene {
         })
     }
 
+    /// An error at `span` of the scene file, rendered with line, column and caret.
+    pub fn render_error(
+        &self,
+        span: std::ops::Range<usize>,
+        message: &str,
+        label: &str,
+        help: Option<&str>,
+    ) -> String {
+        let mut d = Diagnostic::new(
+            ErrorKind::Invalid,
+            Span::new(span.start, span.end.max(span.start + 1)),
+            message,
+        )
+        .label(label);
+        if let Some(h) = help {
+            d = d.help(h);
+        }
+        self.error(vec![d]).to_string()
+    }
+
     /// Overrides a constant of `[constants]`; false if the scene has none of that name.
     pub fn set_constant(&mut self, name: &str, value: f64) -> bool {
         let key = self
@@ -382,7 +411,13 @@ impl Scene {
             || !(g.dx > 0.0 && g.dx.is_finite())
             || !(g.dy > 0.0 && g.dy.is_finite())
         {
-            errors.push(self.whole("the grid needs nx, ny >= 4 and finite dx, dy > 0", "[grid]"));
+            errors.push(self.whole(
+                &format!(
+                    "the grid needs nx, ny >= 4 (the stencils reach two points beyond each point) and finite dx, dy > 0; here nx = {}, ny = {}, dx = {}, dy = {}",
+                    g.nx, g.ny, g.dx, g.dy
+                ),
+                "[grid]",
+            ));
         }
         // A limit well above any grid this tool runs, and far from overflow.
         if g.nx.checked_mul(g.ny).is_none_or(|c| c > 1 << 30) {
@@ -469,7 +504,13 @@ impl Scene {
                     info.slots.iter().map(|p| p.name),
                 ));
             }
-            for (_, text) in side_texts(sides.get_ref()) {
+            let mut texts: Vec<String> = side_texts(sides.get_ref())
+                .into_iter()
+                .map(|(_, t)| t)
+                .collect();
+            texts.sort();
+            texts.dedup();
+            for text in texts {
                 if let Err(e) = Rule::parse(&text) {
                     errors.push(
                         Diagnostic::new(ErrorKind::Invalid, span_of(sides), e)
@@ -571,7 +612,7 @@ impl Scene {
             .output
             .snapshots
             .iter()
-            .find(|t| t.is_finite() && **t > s.time.t_end)
+            .find(|t| t.is_finite() && s.time.t_end >= 0.0 && **t > s.time.t_end)
         {
             errors.push(self.whole(
                 &format!(
@@ -694,6 +735,8 @@ impl Scene {
     /// `free` is a side of a field with a stress, and of all of its components.
     fn free_side_errors(&self, info: &ModelInfo, rules: &[[Rule; 4]]) -> Vec<Diagnostic> {
         let mut errors = Vec::new();
+        // A field without a stress: one error naming every side it is `free` on.
+        let mut stressless: Vec<(&str, Vec<&str>)> = Vec::new();
         for (k, side) in Side::ALL.iter().enumerate() {
             let mut fields: Vec<&str> = Vec::new();
             for (s, slot) in info.slots.iter().enumerate() {
@@ -703,15 +746,10 @@ impl Scene {
             }
             for field in fields {
                 if !info.traction.contains(&field) {
-                    errors.push(self.whole(
-                        &format!(
-                            "`{field}` is `free` on the {} side, but `{}` gives `{field}` no stress: only {} can be traction-free (a `traction` clause on the update names the stress)",
-                            side.name(),
-                            info.name,
-                            if info.traction.is_empty() { "fields with a `traction` clause".to_string() } else { info.traction.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ") }
-                        ),
-                        "[boundary]",
-                    ));
+                    match stressless.iter_mut().find(|(f, _)| *f == field) {
+                        Some((_, sides)) => sides.push(side.name()),
+                        None => stressless.push((field, vec![side.name()])),
+                    }
                     continue;
                 }
                 for (s, slot) in info.slots.iter().enumerate() {
@@ -728,6 +766,26 @@ impl Scene {
                     }
                 }
             }
+        }
+        for (field, sides) in stressless {
+            let only = if info.traction.is_empty() {
+                "fields with a `traction` clause".to_string()
+            } else {
+                info.traction
+                    .iter()
+                    .map(|f| format!("`{f}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            errors.push(self.whole(
+                &format!(
+                    "`{field}` is `free` on the {} side{}, but `{}` gives `{field}` no stress: only {only} can be traction-free (a `traction` clause on the update names the stress)",
+                    sides.join(", "),
+                    if sides.len() > 1 { "s" } else { "" },
+                    info.name,
+                ),
+                "[boundary]",
+            ));
         }
         errors
     }
@@ -870,11 +928,24 @@ fn locate_in_value(d: &mut Diagnostic, text: &str, value: &Spanned<String>) {
         .find(|q| raw.starts_with(q))
         .map_or(0, str::len);
     let inner = &raw[quote.min(raw.len())..];
-    if inner.starts_with(value.get_ref().as_str()) && d.span.end <= value.get_ref().len() {
+    let len = value.get_ref().len();
+    if inner.starts_with(value.get_ref().as_str()) && d.span.start <= len {
+        // Offsets in the expression become offsets in the scene file (an error at
+        // the expression's end points just past it, at the closing quote).
         let at = span.start + quote;
-        d.span = Span::new(d.span.start + at, d.span.end + at);
+        let shift = |s: Span| {
+            Span::new(
+                s.start.min(len) + at,
+                s.end.min(len + 1).max(s.start.min(len) + 1) + at,
+            )
+        };
+        d.span = shift(d.span);
+        for n in &mut d.notes {
+            n.span = shift(n.span);
+        }
     } else {
         d.span = span;
+        d.notes.clear();
     }
 }
 

@@ -230,6 +230,61 @@ pub struct Expr {
     pub span: Span,
 }
 
+impl Expr {
+    /// How deeply the tree nests (a name or number is 1), counted without
+    /// recursion so that any tree can be measured.
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack = vec![(self, 1usize)];
+        while let Some((e, d)) = stack.pop() {
+            deepest = deepest.max(d);
+            match &e.kind {
+                ExprKind::Number(_) | ExprKind::Name(_) => {}
+                ExprKind::Component(a, _) | ExprKind::Neg(a) => stack.push((a, d + 1)),
+                ExprKind::Derivative { of, .. } => stack.push((of, d + 1)),
+                ExprKind::Binary(_, a, b) | ExprKind::Pow(a, b) => {
+                    stack.push((a, d + 1));
+                    stack.push((b, d + 1));
+                }
+                ExprKind::Call { args, .. } => stack.extend(args.iter().map(|a| (a, d + 1))),
+                ExprKind::If {
+                    then, otherwise, ..
+                } => {
+                    stack.push((then, d + 1));
+                    if let Some(o) = otherwise {
+                        stack.push((o, d + 1));
+                    }
+                }
+            }
+        }
+        deepest
+    }
+}
+
+impl Item {
+    /// The expressions the statement holds.
+    pub fn exprs(&self) -> Vec<&Expr> {
+        match self {
+            Item::Param { default, .. } => vec![default],
+            Item::Const { value, .. } => vec![value],
+            Item::Let(l) => vec![&l.expr],
+            Item::Fn(f) => vec![&f.body],
+            Item::Update(u) => {
+                let mut v = vec![&u.expr];
+                for c in &u.constraints {
+                    match &c.kind {
+                        ConstraintKind::Clamp { lo, hi } => v.extend([lo, hi]),
+                        ConstraintKind::Irreversible { below } => v.push(below),
+                        ConstraintKind::HoldUntil { time } => v.push(time),
+                    }
+                }
+                v
+            }
+            Item::Grid { .. } | Item::Switch { .. } | Item::Field(_) | Item::Input(_) => Vec::new(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
     Number(f64),

@@ -138,6 +138,29 @@ impl<'p> Interpreter<'p> {
             || (top && y > (shape.ny - 1) as f64)
     }
 
+    /// The rate of every update's every component at every interior point, from
+    /// the state as it is (the acceleration of a second-order field): no
+    /// integrator, no constraint. Returned as `(slot, values [j, i])` in update
+    /// order. Stability analysis linearises these.
+    pub fn rates(&self, slots: &[Array2<f64>], shape: Shape, t: f64) -> Vec<(u32, Array2<f64>)> {
+        let point = Point {
+            slots,
+            shape,
+            t,
+            cache: RefCell::new(HashMap::new()),
+        };
+        let mut out = Vec::new();
+        for u in &self.prog.updates {
+            for (k, &rate) in u.rates.iter().enumerate() {
+                let a = Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
+                    self.eval(rate, i as isize, j as isize, &point)
+                });
+                out.push((u.slots[k], a));
+            }
+        }
+        out
+    }
+
     /// One step: every update's rate at every interior point from the old state,
     /// then the integrators and constraints. Halos must be filled.
     pub fn step(&self, slots: &mut [Array2<f64>], shape: Shape, t: f64, dt: f64) {

@@ -11,7 +11,15 @@ use pest::iterators::Pair;
 struct ModelParser;
 
 /// Parses a model file. A syntax error stops parsing, so at most one is reported.
+/// Deepest nesting of parentheses and brackets the parser accepts: far beyond
+/// any formula, and well within the stack of every stage after it.
+pub const MAX_NESTING: usize = 64;
+
+/// Deepest expression tree accepted (a sum of `n` terms is `n` deep).
+pub const MAX_DEPTH: usize = 256;
+
 pub fn parse(text: &str) -> Result<Model, Diagnostic> {
+    check_nesting(text)?;
     pest::set_error_detail(true);
     let mut pairs = ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text))?;
     let file = pairs.next().expect("the file rule always yields one pair");
@@ -30,18 +38,77 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
         }
         items.push(item(pair));
     }
+    for e in items.iter().flat_map(|i| i.exprs()) {
+        check_depth(e)?;
+    }
     Ok(Model { name, doc, items })
+}
+
+/// Refuses text nested deeper than [`MAX_NESTING`] before the recursive parser
+/// sees it (comments and doc strings skipped).
+fn check_nesting(text: &str) -> Result<(), Diagnostic> {
+    let mut depth = 0usize;
+    let mut chars = text.char_indices();
+    while let Some((k, c)) = chars.next() {
+        match c {
+            '#' => {
+                for (_, c) in chars.by_ref() {
+                    if c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '"' => {
+                for (_, c) in chars.by_ref() {
+                    if c == '"' || c == '\n' {
+                        break;
+                    }
+                }
+            }
+            '(' | '[' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Err(Diagnostic::new(
+                        ErrorKind::Syntax,
+                        Span::new(k, k + 1),
+                        format!("parentheses nested more than {MAX_NESTING} deep"),
+                    )
+                    .label("one level too many")
+                    .help("name parts of the formula with `let`"));
+                }
+            }
+            ')' | ']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn check_depth(e: &Expr) -> Result<(), Diagnostic> {
+    let d = e.depth();
+    if d > MAX_DEPTH {
+        return Err(Diagnostic::new(
+            ErrorKind::Syntax,
+            e.span,
+            format!("this expression nests {d} deep; at most {MAX_DEPTH}"),
+        )
+        .label("too deep")
+        .help("a long sum or product nests one level per term: name parts of it with `let`"));
+    }
+    Ok(())
 }
 
 /// Parses a lone expression in the model language (scene files use these for
 /// initial conditions). Spans are byte offsets into `text`.
 pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
+    check_nesting(text)?;
     pest::set_error_detail(true);
     let mut pairs =
         ModelParser::parse(Rule::expression, text).map_err(|e| syntax_error(e, text))?;
     let top = pairs.next().expect("the expression rule yields one pair");
-    let e = top.into_inner().next().expect("grammar: an expression");
-    Ok(expr(e))
+    let e = expr(top.into_inner().next().expect("grammar: an expression"));
+    check_depth(&e)?;
+    Ok(e)
 }
 
 fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {

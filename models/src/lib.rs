@@ -21,7 +21,9 @@ pub fn entries() -> Vec<ModelEntry> {
         build_f64: fracture::build::<f64>,
         build_f32: fracture::build::<f32>,
         ir: fracture::IR,
-        check: Some(stability::check_scene),
+        // The time step is checked against limits derived from the model file
+        // itself (stagger_runtime::limits); `stability` reports the closed forms.
+        check: None,
         stability: Some(stability::report),
     }]
 }

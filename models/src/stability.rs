@@ -1,4 +1,6 @@
-//! Stability limits of the fracture model's explicit scheme, checked before a run.
+//! Closed-form stability limits of the fracture model's explicit scheme: the
+//! report after a run, and the oracle the limits the runtime derives from the
+//! model file (`stagger_runtime::limits`) are tested against.
 //!
 //! - Elastic waves (semi-implicit Euler is leapfrog): the discrete operator of the
 //!   staggered scheme has eigenvalues `(lambda + 2 mu) (a^2 + b^2)` (P) and
@@ -66,53 +68,6 @@ fn moduli(scene: &Scene) -> (f64, f64, f64, f64) {
         param(scene, "D"),
         param(scene, "Ec"),
     )
-}
-
-/// Refuses a time step past the elastic or diffusive limit; notes the margins.
-pub fn check_scene(scene: &Scene) -> Result<Vec<String>, String> {
-    let g = &scene.spec.grid;
-    let dt = *scene.spec.time.dt.get_ref();
-    let (lambda, mu, d, ec) = moduli(scene);
-    // The energy at which the reaction limit binds is quoted, not enforced: a
-    // run that reaches it blows up and is reported.
-    let l = limits(lambda, mu, d, ec, g.dx, g.dy, ec);
-    let refuse = |message: String, label: &str| {
-        Err(scene.render_error(
-            scene.spec.time.dt.span(),
-            &message,
-            label,
-            Some("a smaller time step, or `--force` to run it anyway"),
-        ))
-    };
-    // Written so that a limit that is NaN (a negative modulus) refuses too.
-    if !(dt <= l.elastic) {
-        return refuse(
-            format!(
-                "time step {dt} is past the stability limit {:.4} of the elastic waves",
-                l.elastic
-            ),
-            &format!(
-                "dt > dx / c_p, c_p = sqrt(lambda + 2 mu) = {:.4}",
-                (lambda + 2.0 * mu).sqrt()
-            ),
-        );
-    }
-    if !(dt <= l.diffusion) {
-        return refuse(
-            format!(
-                "time step {dt} is past the stability limit {:.4} of phase-field diffusion",
-                l.diffusion
-            ),
-            "dt > 3 dx^2 / (8 D), the nine-point Laplacian's limit",
-        );
-    }
-    let e_max =
-        ((2.0 / dt - 16.0 * d / (3.0 * g.dx.min(g.dy).powi(2)) - 0.5) / (6.0 * mu) + ec).max(0.0);
-    Ok(vec![format!(
-        "stability: dt = {dt} against limits {:.4} (elastic), {:.4} (diffusion); with the reaction term the \
-         phase field stays stable while the elastic energy density is below {e_max:.1}",
-        l.elastic, l.diffusion
-    )])
 }
 
 /// After a run: the time step used against every limit, the reaction term's at the

@@ -2,8 +2,9 @@
 
 use crate::Grid;
 use crate::model::{Model, ModelInfo};
+use crate::real::Real;
 use crate::runner::{RunOptions, run};
-use crate::scene::Scene;
+use crate::scene::{Scene, Setup};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -283,7 +284,14 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     }
                 };
                 match s.setup::<f64>(entry.info, entry.build_f64) {
-                    Ok(_) => {
+                    Ok(mut setup) => {
+                        let notes = match stability_gate(&s, &mut setup, false) {
+                            Ok(more) => notes.into_iter().chain(more).collect::<Vec<_>>(),
+                            Err(e) => {
+                                eprint!("{e}");
+                                return 1;
+                            }
+                        };
                         for n in notes {
                             println!("{n}");
                         }
@@ -314,6 +322,71 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             0
         }
     }
+}
+
+/// The time-step limits derived from the model file at the scene's initial
+/// state ([`crate::limits`]), one line per field, and a refusal (rendered against
+/// the scene's `dt`) if the time step is past one of them and `force` is off.
+pub fn stability_gate<T: Real>(
+    scene: &Scene,
+    setup: &mut Setup<T>,
+    force: bool,
+) -> Result<Vec<String>, String> {
+    let info = setup.model.info();
+    let prog = crate::limits::program(info.source, info.source_path)
+        .map_err(|e| format!("error: the model's own source does not compile:\n{e}"))?;
+    setup.boundaries.apply(&mut *setup.model);
+    let limits = crate::limits::predict(&*setup.model, &prog, 0.0);
+    let dt = *scene.spec.time.dt.get_ref();
+    let mut notes = Vec::new();
+    let binding = crate::limits::binding(&limits);
+    for l in &binding {
+        notes.push(format!(
+            "stability (derived from the model file at the initial state): {l}; dt = {dt} is {:.0}% of it",
+            100.0 * dt / l.dt_max
+        ));
+    }
+    if let Some(worst) = binding
+        .iter()
+        .filter(|l| !(dt <= l.dt_max))
+        .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
+    {
+        let message = format!(
+            "time step {dt} is past the stability limit {:.4e} of the `{}` update {}",
+            worst.dt_max, worst.field, worst.place
+        );
+        let label = format!(
+            "dt > {:.4e}: the linearised `{}` update has eigenvalue {:.4e}",
+            worst.dt_max, worst.field, worst.eigenvalue
+        );
+        if force {
+            notes.push(format!("warning (--force), running anyway: {message}"));
+        } else {
+            return Err(scene.render_error(
+                scene.spec.time.dt.span(),
+                &message,
+                &label,
+                Some("a smaller time step, or `--force` to run it anyway"),
+            ));
+        }
+    }
+    Ok(notes)
+}
+
+/// Checks the time step at the initial state (not on a resumed run: it passed
+/// when the run started), then runs. `Err` is a refusal, rendered.
+fn gate_then_run<T: Real>(
+    scene: &Scene,
+    mut setup: Setup<T>,
+    opts: &RunOptions,
+    force: bool,
+) -> Result<Result<crate::runner::Summary, crate::runner::RunFailure>, String> {
+    if opts.resume.is_none() {
+        for n in stability_gate(scene, &mut setup, force)? {
+            eprintln!("{n}");
+        }
+    }
+    Ok(run(scene, setup, opts))
 }
 
 /// `check` of a model file: parses, expands, places and schedules it (no Rust is
@@ -641,11 +714,19 @@ fn execute(
     let result = if scene.precision_is_f32() {
         scene
             .setup::<f32>(entry.info, entry.build_f32)
-            .map(|s| run(&scene, s, &opts))
+            .map(|s| gate_then_run(&scene, s, &opts, force))
     } else {
         scene
             .setup::<f64>(entry.info, entry.build_f64)
-            .map(|s| run(&scene, s, &opts))
+            .map(|s| gate_then_run(&scene, s, &opts, force))
+    };
+    let result = match result {
+        Ok(Err(refusal)) => {
+            eprint!("{refusal}");
+            return 1;
+        }
+        Ok(Ok(r)) => Ok(r),
+        Err(e) => Err(e),
     };
     match result {
         Err(e) => {

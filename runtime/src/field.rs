@@ -154,8 +154,17 @@ impl<T: Real> Field<T> {
         if !self.is_allocated() {
             return None;
         }
+        self.first_beyond(f64::INFINITY)
+    }
+
+    /// The first interior value that is not finite or larger in magnitude than
+    /// `limit`, as `(i, j, value)`.
+    pub fn first_beyond(&self, limit: f64) -> Option<(usize, usize, T)> {
+        if !self.is_allocated() {
+            return None;
+        }
         for ((j, i), v) in self.interior().indexed_iter() {
-            if !v.is_finite() {
+            if !(v.as_f64().abs() <= limit) {
                 return Some((i, j, *v));
             }
         }

@@ -29,6 +29,7 @@ pub use rayon;
 pub mod checkpoint;
 pub mod cli;
 pub mod expression;
+pub mod limits;
 pub mod output;
 pub mod path;
 pub mod runner;

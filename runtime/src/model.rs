@@ -58,6 +58,8 @@ pub struct ModelInfo {
     pub doc: &'static str,
     /// Path of the model file the kernels were generated from.
     pub source_path: &'static str,
+    /// The model file's text (the runtime derives stability limits from it).
+    pub source: &'static str,
     pub params: &'static [ParamInfo],
     pub switches: &'static [SwitchInfo],
     pub slots: &'static [SlotInfo],

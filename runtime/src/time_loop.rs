@@ -5,7 +5,12 @@ use crate::model::Model;
 use crate::real::Real;
 use std::fmt;
 
-/// A field stopped being finite.
+/// Magnitude past which a value counts as blown up although still finite: no
+/// field of a physical model gets there, and a run diverging exponentially
+/// passes it some steps before it overflows (f64 reaches 1.8e308).
+pub const DIVERGED: f64 = 1e100;
+
+/// A field stopped being finite, or passed [`DIVERGED`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlowUp {
     pub step: u64,
@@ -20,9 +25,14 @@ pub struct BlowUp {
 
 impl fmt::Display for BlowUp {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let past = if self.value.is_finite() {
+            format!(" (past {DIVERGED:e}: diverging)")
+        } else {
+            String::new()
+        };
         write!(
             f,
-            "the simulation blew up: `{}` is {} at point ({}, {}) after step {} (t = {:.6})",
+            "the simulation blew up: `{}` is {}{past} at point ({}, {}) after step {} (t = {:.6})",
             self.slot, self.value, self.i, self.j, self.step, self.time
         )?;
         if !self.others.is_empty() {
@@ -40,7 +50,7 @@ pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Resu
     let mut found: Option<BlowUp> = None;
     for (k, info) in model.info().slots.iter().enumerate() {
         if let Some(f) = model.slot(k)
-            && let Some((i, j, v)) = f.first_non_finite()
+            && let Some((i, j, v)) = f.first_beyond(DIVERGED)
         {
             match &mut found {
                 None => {

@@ -19,4 +19,5 @@ stagger_macros::model!(
 stagger_macros::model!("models/small/awkward_names.pf");
 stagger_macros::model!("models/small/stressed_plate.pf");
 
+pub mod fuzz;
 pub mod harness;

@@ -89,7 +89,8 @@ fn a_blow_up_is_reported_with_step_time_field_and_point() {
     eprintln!("{err}");
     assert!(err.step > 0 && err.step < 100_000);
     assert!(err.slot == "u.x" || err.slot == "u.y" || err.slot == "v.x" || err.slot == "v.y");
-    assert!(!err.value.is_finite());
+    // Caught once not finite, or (earlier) past the divergence threshold.
+    assert!(!(err.value.abs() <= stagger_runtime::time_loop::DIVERGED));
     let text = err.to_string();
     assert!(
         text.contains("blew up")

@@ -632,6 +632,7 @@ fn info_tokens(
             name: #name,
             doc: #doc,
             source_path: #path,
+            source: SOURCE,
             params: &[#(#params),*],
             switches: &[#(#switches),*],
             slots: &[#(#slots),*],

@@ -1,0 +1,45 @@
+//! The model-file front end under a mutation fuzzer (see `stagger_tests::fuzz`):
+//! a fixed, seeded run of inputs in CI, and every input a longer run ever found
+//! failing (kept in `tests/corpus/fuzz/`) as a regression test.
+
+use stagger_tests::fuzz::{Outcome, fuzz, run_one, seeds};
+use std::path::Path;
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+#[test]
+fn a_seeded_fuzz_run_finds_no_panic_and_no_invalid_generated_code() {
+    let seeds = seeds(root());
+    let t = fuzz(&seeds, 2026, 5000, None);
+    eprintln!(
+        "{} inputs: {} accepted, {} refused, {} failed",
+        t.inputs,
+        t.accepted,
+        t.refused,
+        t.failures.len()
+    );
+    for (input, why) in &t.failures {
+        eprintln!("---- {why}\n{input}\n----");
+    }
+    assert!(t.failures.is_empty(), "{} inputs failed", t.failures.len());
+    // The mutations must exercise both outcomes, or the run tests little.
+    assert!(t.accepted > 50 && t.refused > 500, "{t:?}");
+}
+
+#[test]
+fn inputs_that_once_failed_are_handled() {
+    let dir = root().join("tests/corpus/fuzz");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "pf") {
+            let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).into_owned();
+            let o = run_one(&text);
+            assert!(!matches!(o, Outcome::Failed(_)), "{}: {o:?}", p.display());
+            n += 1;
+        }
+    }
+    eprintln!("{n} earlier failures, all handled");
+}

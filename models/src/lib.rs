@@ -9,6 +9,9 @@ stagger_macros::model!(
     module = "fracture_recompute"
 );
 
+// The second shipped variant: only a model file (models/antiplane.pf).
+stagger_macros::model!("antiplane.pf");
+
 pub mod handwritten;
 pub mod stability;
 
@@ -16,14 +19,24 @@ use stagger_runtime::cli::ModelEntry;
 
 /// The models the `stagger` binary runs.
 pub fn entries() -> Vec<ModelEntry> {
-    vec![ModelEntry {
-        info: &fracture::INFO,
-        build_f64: fracture::build::<f64>,
-        build_f32: fracture::build::<f32>,
-        ir: fracture::IR,
-        // The time step is checked against limits derived from the model file
-        // itself (stagger_runtime::limits); `stability` reports the closed forms.
-        check: None,
-        stability: Some(stability::report),
-    }]
+    vec![
+        ModelEntry {
+            info: &fracture::INFO,
+            build_f64: fracture::build::<f64>,
+            build_f32: fracture::build::<f32>,
+            ir: fracture::IR,
+            // The time step is checked against limits derived from the model file
+            // itself (stagger_runtime::limits); `stability` reports the closed forms.
+            check: None,
+            stability: Some(stability::report),
+        },
+        ModelEntry {
+            info: &antiplane::INFO,
+            build_f64: antiplane::build::<f64>,
+            build_f32: antiplane::build::<f32>,
+            ir: antiplane::IR,
+            check: None,
+            stability: None,
+        },
+    ]
 }

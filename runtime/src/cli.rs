@@ -115,6 +115,22 @@ enum Command {
     /// or a scene file (against its model, with the stability limits) without
     /// running anything.
     Check { file: PathBuf },
+    /// Compiles a model file (`.pf`) and prints its stencil IR and the Rust the
+    /// `model!` macro generates from it, formatted.
+    Inspect {
+        model: PathBuf,
+        /// Only the IR.
+        #[arg(long, conflicts_with = "rust")]
+        ir: bool,
+        /// Only the generated Rust.
+        #[arg(long)]
+        rust: bool,
+        /// `fused` (default: stages in row buffers, one sweep) or `recompute`.
+        #[arg(long, default_value = "fused")]
+        schedule: String,
+    },
+    /// Lists the shipped scenes, each with its description.
+    Scenes,
     /// Prints what a model declares, or its stencil IR.
     Describe {
         model: String,
@@ -306,6 +322,13 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             Err(code) => code,
         },
+        Command::Inspect {
+            model,
+            ir,
+            rust,
+            schedule,
+        } => inspect(&model, !rust, !ir, &schedule),
+        Command::Scenes => list_scenes(default_scene.parent().unwrap_or(std::path::Path::new("."))),
         Command::Describe { model, ir } => {
             let Some(entry) = models.iter().find(|m| m.info.name == model) else {
                 eprintln!(
@@ -387,6 +410,115 @@ fn gate_then_run<T: Real>(
         }
     }
     Ok(run(scene, setup, opts))
+}
+
+/// What a run folder holds, counted by kind: `tip.csv, summary.json, 3 PNG, ...`.
+fn outputs_listing(dir: &std::path::Path) -> String {
+    let names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut parts: Vec<String> = ["tip.csv", "summary.json", "stability.txt", "fields.pvd"]
+        .iter()
+        .filter(|n| names.iter().any(|m| m == *n))
+        .map(|n| n.to_string())
+        .collect();
+    for (ext, what) in [
+        (".png", "PNG pictures"),
+        (".svg", "SVG plots"),
+        (".npy", "npy arrays"),
+        (".vti", "VTK files"),
+        (".ckpt", "checkpoints"),
+    ] {
+        let n = names.iter().filter(|m| m.ends_with(ext)).count();
+        if n > 0 {
+            parts.push(format!("{n} {what}"));
+        }
+    }
+    parts.join(", ")
+}
+
+/// `inspect`: the IR and the generated Rust of a model file.
+fn inspect(path: &std::path::Path, ir: bool, rust: bool, schedule: &str) -> i32 {
+    let strategy = match schedule {
+        "fused" => stagger_dsl::schedule::Strategy::Fused,
+        "recompute" => stagger_dsl::schedule::Strategy::Recompute,
+        other => {
+            eprintln!("error: --schedule is `fused` or `recompute`, not `{other}`");
+            return 2;
+        }
+    };
+    let name = path.display().to_string();
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read model file {name}: {e}");
+            return 1;
+        }
+    };
+    let c = match stagger_dsl::compile(&name, &text, strategy) {
+        Ok(c) => c,
+        Err(d) => {
+            eprint!("{}", d.render());
+            return 1;
+        }
+    };
+    if ir {
+        println!("// stencil IR of {name}\n{}", c.program.print());
+    }
+    if rust {
+        match stagger_dsl::codegen::pretty(&c.rust(None, None)) {
+            Ok(src) => println!("// Rust generated from {name} ({schedule} schedule)\n{src}"),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return 1;
+            }
+        }
+    }
+    0
+}
+
+/// `scenes`: every scene file in `dir` with its description, then the suites.
+fn list_scenes(dir: &std::path::Path) -> i32 {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        eprintln!("error: no scene folder at {}", dir.display());
+        return 1;
+    };
+    let here = std::env::current_dir().unwrap_or_default();
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .map(|p| p.strip_prefix(&here).map(|r| r.to_path_buf()).unwrap_or(p))
+        .collect();
+    paths.sort();
+    let mut suites = Vec::new();
+    for p in &paths {
+        let name = p
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        if name.ends_with(".suite.toml") {
+            suites.push(p.display().to_string());
+        } else if name.ends_with(".toml") {
+            match Scene::load(p) {
+                Ok(s) => println!(
+                    "{:<48} [{}] {}",
+                    p.display(),
+                    s.spec.model.get_ref(),
+                    s.spec.description
+                ),
+                Err(_) => println!("{:<48} (does not parse: `stagger check` it)", p.display()),
+            }
+        }
+    }
+    if !suites.is_empty() {
+        println!(
+            "\nsuites (`stagger reproduce SUITE`): {}",
+            suites.join(", ")
+        );
+    }
+    0
 }
 
 /// `check` of a model file: parses, expands, places and schedules it (no Rust is
@@ -760,6 +892,16 @@ fn execute(
                     s.speed_fit.unwrap().t_to
                 );
             }
+            if let Some(p) = s.final_tip {
+                eprintln!(
+                    "final tip at x = {:.1}, y = {:.1} with {} branch{}",
+                    p.x,
+                    p.y,
+                    p.branches,
+                    if p.branches == 1 { "" } else { "es" }
+                );
+            }
+            eprintln!("outputs in {}: {}", out.display(), outputs_listing(&out));
             0
         }
     }

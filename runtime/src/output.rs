@@ -247,3 +247,34 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+/// Writes `fields.pvd` in `dir`: a ParaView collection of every `fields_t<T>.vti`
+/// there, in time order (rewritten whole after each new file, so it also lists
+/// what a resumed run wrote before).
+pub fn write_pvd(dir: &Path) -> io::Result<()> {
+    let mut steps: Vec<(f64, String)> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let t: f64 = name
+                .strip_prefix("fields_t")?
+                .strip_suffix(".vti")?
+                .parse()
+                .ok()?;
+            Some((t, name))
+        })
+        .collect();
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut text = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
+    );
+    for (t, name) in steps {
+        text.push_str(&format!(
+            "<DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{name}\"/>\n"
+        ));
+    }
+    text.push_str("</Collection>\n</VTKFile>\n");
+    let tmp = dir.join(".fields.pvd.tmp");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(tmp, dir.join("fields.pvd"))
+}

@@ -5,7 +5,7 @@
 //! summary says how it ended.
 
 use crate::checkpoint::{self, Checkpoint, Provenance, State};
-use crate::output::{VtkArray, write_npy, write_png, write_vti};
+use crate::output::{VtkArray, write_npy, write_png, write_pvd, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::{check_band, check_finite};
@@ -293,7 +293,7 @@ pub fn run<T: Real>(
         let b = indicatif::ProgressBar::new(steps);
         b.set_style(
             indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {msg}  [{elapsed_precise} < {eta_precise}]",
+                "{bar:30} t = {msg}  [{elapsed_precise}, {eta} left]",
             )
             .expect("valid template"),
         );
@@ -307,6 +307,7 @@ pub fn run<T: Real>(
     let mut status = "finished".to_string();
     let mut message = None;
     let mut done = n0;
+    let started_step_seconds = step_seconds;
     let tip_spec = spec.output.tip.clone();
     // Tips are reported in material coordinates: window x plus the columns shifted.
     let observe = |setup: &Setup<T>,
@@ -415,6 +416,9 @@ pub fn run<T: Real>(
                     let p = rec.out.join(format!("fields_t{ts}.vti"));
                     write_vti(&p, grid.nx, grid.ny, grid.dx, grid.dy, &arrays)
                         .map_err(|e| io_fail("a VTK file", &p, e))?;
+                    write_pvd(&rec.out).map_err(|e| {
+                        io_fail("the VTK collection", &rec.out.join("fields.pvd"), e)
+                    })?;
                 }
                 for name in &spec.output.npy {
                     if let Some(a) = values(setup, name, t) {
@@ -539,9 +543,16 @@ pub fn run<T: Real>(
             };
             if let Some(b) = &bar {
                 b.set_position(done);
-                if let Some(p) = tip {
-                    b.set_message(format!("t = {:.1}  tip x = {:.1}", done as f64 * dt, p.x));
-                }
+                let rate = if step_seconds > 0.0 {
+                    (done - n0) as f64 * grid.cells() as f64 / (step_seconds - started_step_seconds)
+                } else {
+                    0.0
+                };
+                let tip = tip.map_or(String::new(), |p| format!("  tip x = {:.1}", p.x));
+                b.set_message(format!(
+                    "{:.1} of {t_end}{tip}  {rate:.2e} cell-updates/s",
+                    done as f64 * dt
+                ));
             }
             if let (Some(limit), Some(p)) = (spec.stop.tip_x_beyond, tip)
                 && p.x > limit

@@ -1,0 +1,59 @@
+//! The ParaView output read back with VTK itself (the `vtk` Python wheel, which
+//! `.ci/run` installs): a short chapter-3 run writes `fields_t<T>.vti` files and
+//! `fields.pvd`, and `tests/vtk/check_vtk.py` loads them with
+//! `vtkXMLImageDataReader` and compares every array with the run's `.npy` files,
+//! exactly. Without Python's `vtk` the test says so and passes, unless
+//! `STAGGER_REQUIRE_VTK` is set (as in CI), when it fails.
+
+use std::process::Command;
+
+#[test]
+fn vtk_files_read_back_equal_with_a_real_vtk_reader() {
+    let have_vtk = Command::new("python3")
+        .args(["-c", "import vtk, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have_vtk {
+        assert!(
+            std::env::var_os("STAGGER_REQUIRE_VTK").is_none(),
+            "STAGGER_REQUIRE_VTK is set but python3 cannot import vtk and numpy"
+        );
+        eprintln!("skipped: python3 cannot import vtk and numpy (pip install vtk numpy)");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("stagger-vtk-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = include_str!("../scenes/ch3_eta20.toml")
+        .replace("nx = 800", "nx = 40")
+        .replace("ny = 400", "ny = 24")
+        .replace("t_end = 320", "t_end = 2")
+        .replace("snapshots = [1, 50, 100, 150, 200, 250, 300]", "snapshots = [1, 2]")
+        .replace("npy = [\"phi\"]", "npy = [\"phi\", \"u.x\", \"u.y\", \"E_el\"]\nvtk = [\"phi\", \"u.x\", \"u.y\", \"E_el\"]");
+    assert!(text.contains("vtk = "));
+    let scene = dir.join("vtk.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_stagger"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/vtk/check_vtk.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(&out)
+        .args(["phi", "u.x", "u.y", "E_el"])
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout);
+    eprintln!("{report}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "VTK read-back failed:\n{report}");
+    assert!(report.contains("8 arrays read back"), "{report}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -32,6 +32,7 @@ pub mod expression;
 pub mod limits;
 pub mod output;
 pub mod path;
+pub mod plots;
 pub mod runner;
 pub mod scene;
 pub mod suite;

@@ -147,7 +147,9 @@ fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
         let snapshot =
             name.contains("_t") && [".png", ".npy", ".vti"].iter().any(|e| name.ends_with(e));
         let saved = (name.starts_with("checkpoint_") && name.ends_with(".ckpt"))
-            || name.starts_with("last_good");
+            || name.starts_with("last_good")
+            || name == "tip_x.svg"
+            || name == "tip_path.svg";
         if name == "tip.csv"
             || name == "summary.json"
             || name == "stability.txt"
@@ -624,6 +626,13 @@ pub fn run<T: Real>(
         final_tip: rec.track.last().map(|p| p.1),
         max_energy_intact: rec.max_energy,
     };
+    let title = Path::new(&scene.file.name)
+        .file_stem()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    if let Err(e) = crate::plots::tip_plots(&opts.out, &title, &rec.track, grid.ny) {
+        // A plot that cannot be drawn costs nothing computed: say so and go on.
+        eprintln!("warning: the tip plots could not be drawn: {e}");
+    }
     let path = opts.out.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("summaries serialise");
     std::fs::write(&path, json + "\n").map_err(|e| io_fail("the summary", &path, e))?;

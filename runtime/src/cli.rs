@@ -687,7 +687,7 @@ fn entry_for<'a>(
                 Some(&format!("the models it has: {}", names(models))),
             )
         );
-        return Err(2);
+        return Err(1);
     };
     Ok(entry)
 }

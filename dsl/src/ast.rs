@@ -5,20 +5,28 @@
 
 use crate::span::Span;
 
+/// A name as written in the model file, with where it was written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ident {
+    /// The name's text.
     pub name: String,
+    /// Where the name stands in the model file.
     pub span: Span,
 }
 
+/// The tensor rank of a field, input or value: how many scalar components it has.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Rank {
+    /// One component.
     Scalar,
+    /// Two components, `x` and `y`.
     Vector,
+    /// A symmetric 2x2 tensor, stored as its three components `xx`, `xy`, `yy`.
     SymTensor,
 }
 
 impl Rank {
+    /// The rank's keyword in a model file (`scalar`, `vector`, `sym_tensor`).
     pub fn keyword(self) -> &'static str {
         match self {
             Rank::Scalar => "scalar",
@@ -43,13 +51,18 @@ impl Rank {
 /// the y-edge in +y (midpoint `(i, j+1/2)`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Location {
+    /// The grid vertex `(i, j)`.
     Vertex,
+    /// The cell centre `(i+1/2, j+1/2)`.
     Cell,
+    /// The midpoint `(i+1/2, j)` of the edge along x.
     XEdge,
+    /// The midpoint `(i, j+1/2)` of the edge along y.
     YEdge,
 }
 
 impl Location {
+    /// Every location, in declaration order.
     pub const ALL: [Location; 4] = [
         Location::Vertex,
         Location::Cell,
@@ -57,6 +70,7 @@ impl Location {
         Location::YEdge,
     ];
 
+    /// The location's keyword in a model file (`vertex`, `cell`, `xedge`, `yedge`).
     pub fn keyword(self) -> &'static str {
         match self {
             Location::Vertex => "vertex",
@@ -76,6 +90,8 @@ impl Location {
         }
     }
 
+    /// The location half a cell along x from the vertex if `hx`, and along y if `hy`:
+    /// the inverse of [`Location::half`].
     pub fn from_half(hx: bool, hy: bool) -> Location {
         match (hx, hy) {
             (false, false) => Location::Vertex,
@@ -102,131 +118,223 @@ impl Location {
     }
 }
 
+/// A parsed model file: the `model` statement and every statement after it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
+    /// The model's name, from `model NAME`.
     pub name: Ident,
+    /// The doc string of the `model` statement, without its quotes.
     pub doc: Option<String>,
+    /// The statements after the `model` statement, in file order.
     pub items: Vec<Item>,
 }
 
+/// A switch condition, `s` or `not s`, as in `if s then ...` and guard clauses.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Condition {
+    /// Written `not s`: true when the switch is off.
     pub negated: bool,
+    /// The switch the condition reads.
     pub switch: Ident,
+    /// The whole condition, `not` included.
     pub span: Span,
 }
 
+/// One statement of a model file.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Item {
+    /// `grid spacing dx, dy`: the names the model uses for the two grid spacings.
     Grid {
+        /// Name of the spacing along x.
         dx: Ident,
+        /// Name of the spacing along y.
         dy: Ident,
+        /// The whole statement.
         span: Span,
     },
+    /// `param NAME = DEFAULT "doc"`: a value the scene may set at run time.
     Param {
+        /// The parameter's name.
         name: Ident,
+        /// Its default, a constant expression.
         default: Expr,
+        /// The doc string, without its quotes.
         doc: Option<String>,
     },
+    /// `const NAME = VALUE "doc"`: a named number, fixed when the model is compiled.
     Const {
+        /// The constant's name.
         name: Ident,
+        /// Its value, a constant expression.
         value: Expr,
+        /// The doc string, without its quotes.
         doc: Option<String>,
     },
+    /// `switch NAME "doc"`: a compile-time on/off choice.
     Switch {
+        /// The switch's name.
         name: Ident,
+        /// The doc string, without its quotes.
         doc: Option<String>,
     },
+    /// `field ...`: an evolved field.
     Field(FieldDecl),
+    /// `input ...`: a field the scene prescribes.
     Input(InputDecl),
+    /// `let ...` or `energy ...`: a derived value.
     Let(LetDecl),
+    /// `fn ...`: a model function.
     Fn(FnDecl),
+    /// `update ...`: the equation of motion of a field.
     Update(UpdateDecl),
 }
 
+/// `field NAME: RANK @ LOCATION, order N[, velocity V] [if s] "doc"`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldDecl {
+    /// The field's name.
     pub name: Ident,
+    /// Its rank, which fixes the number of components.
     pub rank: Rank,
+    /// Where on the staggered grid it lives.
     pub location: Location,
+    /// Order in time of its update: 1 or 2 (`u'' = ...`); `u32::MAX` if the number
+    /// does not fit.
     pub order: u32,
+    /// The `order N` clause, for errors about the order.
     pub order_span: Span,
+    /// Name of the velocity field a second-order field declares.
     pub velocity: Option<Ident>,
+    /// An `if s` clause; only inputs may be switched off, so [`crate::expand`]
+    /// refuses it on a field.
     pub guard: Option<Condition>,
+    /// The doc string, without its quotes.
     pub doc: Option<String>,
+    /// The whole statement.
     pub span: Span,
 }
 
+/// `input NAME: RANK @ LOCATION [if s] "doc"`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputDecl {
+    /// The input's name.
     pub name: Ident,
+    /// Its rank, which fixes the number of components.
     pub rank: Rank,
+    /// Where on the staggered grid it lives.
     pub location: Location,
+    /// The switch that must hold for the input to exist (`if s`).
     pub guard: Option<Condition>,
+    /// The doc string, without its quotes.
     pub doc: Option<String>,
+    /// The whole statement.
     pub span: Span,
 }
 
+/// `let NAME [@ LOCATION] = EXPR` or `energy NAME [@ LOCATION] = EXPR`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LetDecl {
+    /// The value's name.
     pub name: Ident,
+    /// The location written with `@`, and where it was written; `None` when the
+    /// value lives where its operands do.
     pub location: Option<(Location, Span)>,
+    /// The defining expression.
     pub expr: Expr,
     /// Declared with `energy`: a scalar the runtime can evaluate and report.
     pub is_energy: bool,
+    /// The whole statement.
     pub span: Span,
 }
 
+/// `fn NAME(p, ...) = BODY`: a model function of scalars, which `NAME'` differentiates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FnDecl {
+    /// The function's name.
     pub name: Ident,
+    /// Its parameters, in order.
     pub params: Vec<Ident>,
+    /// The body, an expression of the parameters.
     pub body: Expr,
+    /// The whole statement.
     pub span: Span,
 }
 
+/// `update FIELD' = EXPR` with its clauses (`by`, `clamp`, `irreversible`, `hold`,
+/// `traction`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct UpdateDecl {
+    /// The field the update advances.
     pub target: Ident,
     /// Number of primes: 1 for `phi' = ...`, 2 for `u'' = ...`.
     pub order: u32,
+    /// The target with its primes.
     pub target_span: Span,
+    /// The right-hand side: the rate (order 1) or acceleration (order 2).
     pub expr: Expr,
+    /// The integrator named by `by`, if any.
     pub integrator: Option<Ident>,
+    /// The `clamp`, `irreversible` and `hold` clauses, in file order.
     pub constraints: Vec<Constraint>,
     /// `traction sigma`: the `let` that is the field's stress, zero beyond free sides.
     pub traction: Option<Ident>,
+    /// The whole statement, clauses included.
     pub span: Span,
 }
 
+/// What a constraint clause of an update does.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConstraintKind {
     /// Keep the new value in `[lo, hi]`.
-    Clamp { lo: Expr, hi: Expr },
+    Clamp {
+        /// The lower bound.
+        lo: Expr,
+        /// The upper bound.
+        hi: Expr,
+    },
     /// Where the old value is below the threshold the value may not increase.
-    Irreversible { below: Expr },
+    Irreversible {
+        /// The threshold.
+        below: Expr,
+    },
     /// The field keeps its value while `t` is less than this.
-    HoldUntil { time: Expr },
+    HoldUntil {
+        /// The time until which the field is held.
+        time: Expr,
+    },
 }
 
+/// One constraint clause of an update, optionally under a switch.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Constraint {
+    /// What the clause does.
     pub kind: ConstraintKind,
+    /// The switch that must hold for the clause to apply (`if s`).
     pub guard: Option<Condition>,
+    /// The whole clause.
     pub span: Span,
 }
 
+/// A binary arithmetic operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BinOp {
+    /// `+`
     Add,
+    /// `-`
     Sub,
+    /// `*`, or two operands written side by side
     Mul,
+    /// `/`
     Div,
 }
 
+/// An expression as written, with the span of its text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
+    /// What kind of expression it is, with its operands.
     pub kind: ExprKind,
+    /// The expression's text in the model file (a parenthesised one includes its
+    /// parentheses).
     pub span: Span,
 }
 
@@ -285,26 +393,45 @@ impl Item {
     }
 }
 
+/// The kinds of expression, each with its operands.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
+    /// A number literal.
     Number(f64),
+    /// A name, resolved by [`crate::expand`].
     Name(Ident),
+    /// A component of a vector or tensor, `eps.xy`.
     Component(Box<Expr>, Ident),
+    /// Unary minus.
     Neg(Box<Expr>),
+    /// A binary operation, left operand first.
     Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// `base ^ exponent`.
     Pow(Box<Expr>, Box<Expr>),
+    /// A call of a builtin operator or model function, `g'(phi)`.
     Call {
+        /// The function's name.
         name: Ident,
+        /// Number of primes after the name: how often a model function is
+        /// differentiated.
         primes: u32,
+        /// The arguments, in order.
         args: Vec<Expr>,
     },
+    /// The symbolic derivative `d(of)/d(wrt)`.
     Derivative {
+        /// The expression differentiated.
         of: Box<Expr>,
+        /// The named value it is differentiated by.
         wrt: Ident,
     },
+    /// `if s then A else B`; without `else` the value is 0.
     If {
+        /// The switch condition.
         cond: Condition,
+        /// The value when the condition holds.
         then: Box<Expr>,
+        /// The value otherwise; `None` means 0.
         otherwise: Option<Box<Expr>>,
     },
 }

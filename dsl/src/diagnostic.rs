@@ -10,37 +10,56 @@ use std::fmt::Write;
 /// What kind of problem a diagnostic reports; tests match on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorKind {
+    /// The text does not parse, or nests too deeply.
     Syntax,
+    /// A name that nothing declares.
     UnknownName,
+    /// A name, grid or update declared twice, or a builtin name redefined.
     Duplicate,
+    /// A value used where it does not live or cannot be averaged to.
     Location,
+    /// Operands, components or updates of the wrong rank.
     Rank,
+    /// A name used as what it is not (a switch, a value, a function), a field
+    /// without an update, or an input read when its switch is off.
     Role,
+    /// A constant, `let` or function that depends on itself.
     Cycle,
+    /// A call with the wrong number of arguments.
     Arity,
+    /// Anything else the language refuses: a bad order or velocity, a default that
+    /// is not a constant, a derivative it cannot take, a bad clause.
     Invalid,
 }
 
 /// A label on a second span, e.g. where a name was first defined.
 #[derive(Clone, Debug)]
 pub struct Note {
+    /// The text the note points at.
     pub span: Span,
+    /// Text printed beside its dashes.
     pub message: String,
 }
 
+/// One problem in a model file, at a span, with optional notes and help.
 #[derive(Clone, Debug)]
 pub struct Diagnostic {
+    /// What kind of problem it is.
     pub kind: ErrorKind,
+    /// The one-line headline after `error:`.
     pub message: String,
+    /// The offending text, marked with carets.
     pub span: Span,
     /// Short text under the caret.
     pub label: String,
+    /// Labels on other spans, printed after the main snippet.
     pub notes: Vec<Note>,
     /// Advice on how to fix it, printed after the snippet.
     pub help: Option<String>,
 }
 
 impl Diagnostic {
+    /// A diagnostic with a headline and span, and no label, notes or help yet.
     pub fn new(kind: ErrorKind, span: Span, message: impl Into<String>) -> Self {
         Diagnostic {
             kind,
@@ -52,11 +71,13 @@ impl Diagnostic {
         }
     }
 
+    /// Sets the text under the caret.
     pub fn label(mut self, label: impl Into<String>) -> Self {
         self.label = label.into();
         self
     }
 
+    /// Adds a note pointing at another span.
     pub fn note(mut self, span: Span, message: impl Into<String>) -> Self {
         self.notes.push(Note {
             span,
@@ -65,6 +86,7 @@ impl Diagnostic {
         self
     }
 
+    /// Sets the advice printed after the snippet.
     pub fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
         self
@@ -131,11 +153,15 @@ fn render_snippet(
 /// All diagnostics of one compilation, rendered together.
 #[derive(Clone, Debug)]
 pub struct Diagnostics {
+    /// The model file the spans point into.
     pub file: SourceFile,
+    /// Every problem found, in the order the stages reported them.
     pub errors: Vec<Diagnostic>,
 }
 
 impl Diagnostics {
+    /// Every diagnostic rendered, separated by blank lines, with a count at the
+    /// end when there is more than one.
     pub fn render(&self) -> String {
         let mut out = String::new();
         for (k, e) in self.errors.iter().enumerate() {
@@ -150,6 +176,7 @@ impl Diagnostics {
         out
     }
 
+    /// The kind of each diagnostic, in order (for tests).
     pub fn kinds(&self) -> Vec<ErrorKind> {
         self.errors.iter().map(|e| e.kind).collect()
     }

@@ -18,6 +18,7 @@ use std::marker::PhantomData;
 pub struct Id<L>(u32, PhantomData<fn() -> L>);
 
 impl<L> Id<L> {
+    /// Position of the node in its arena, for tables kept parallel to the nodes.
     pub fn index(self) -> usize {
         self.0 as usize
     }
@@ -70,15 +71,21 @@ impl Hash for Num {
     }
 }
 
+/// A binary arithmetic operator of the arenas.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BinOp {
+    /// `a + b`
     Add,
+    /// `a - b`
     Sub,
+    /// `a * b`
     Mul,
+    /// `a / b`
     Div,
 }
 
 impl BinOp {
+    /// The operator as printed: `+`, `-`, `*` or `/`.
     pub fn symbol(self) -> &'static str {
         match self {
             BinOp::Add => "+",
@@ -88,6 +95,7 @@ impl BinOp {
         }
     }
 
+    /// The operation on `f64`, as constant folding and the interpreter compute it.
     pub fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             BinOp::Add => a + b,
@@ -101,20 +109,30 @@ impl BinOp {
 /// Pointwise builtin functions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Func {
+    /// `tanh(a)`
     Tanh,
+    /// `exp(a)`
     Exp,
+    /// `log(a)`, the natural logarithm.
     Log,
+    /// `sqrt(a)`
     Sqrt,
+    /// `abs(a)`
     Abs,
+    /// `sin(a)`
     Sin,
+    /// `cos(a)`
     Cos,
+    /// `min(a, b)`
     Min,
+    /// `max(a, b)`
     Max,
     /// The unit step: 1 where the argument is `>= 0`, else 0.
     Step,
 }
 
 impl Func {
+    /// The builtin a model file calls by this name, if any.
     pub fn from_name(name: &str) -> Option<Func> {
         Some(match name {
             "tanh" => Func::Tanh,
@@ -131,6 +149,7 @@ impl Func {
         })
     }
 
+    /// The function's name in a model file.
     pub fn name(self) -> &'static str {
         match self {
             Func::Tanh => "tanh",
@@ -146,6 +165,7 @@ impl Func {
         }
     }
 
+    /// Number of arguments: 2 for `min` and `max`, 1 for the others.
     pub fn arity(self) -> usize {
         match self {
             Func::Min | Func::Max => 2,
@@ -179,18 +199,23 @@ impl Func {
 /// A compile-time switch condition: `switch` or `not switch`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Cond {
+    /// Index of the switch in declaration order.
     pub switch: u32,
+    /// `not switch`: the condition holds when the switch is off.
     pub negated: bool,
 }
 
 impl Cond {
+    /// Whether the condition holds for these switch values (in declaration order).
     pub fn holds(self, switches: &[bool]) -> bool {
         switches[self.switch as usize] != self.negated
     }
 }
 
+/// One scalar expression node; operands are handles into the same arena.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Node<L> {
+    /// A number.
     Num(Num),
     /// A runtime parameter by index.
     Param(u32),
@@ -198,18 +223,24 @@ pub enum Node<L> {
     Spacing(u8),
     /// The time `t` at the start of the step.
     Time,
+    /// `-a`
     Neg(Id<L>),
+    /// `a op b`
     Bin(BinOp, Id<L>, Id<L>),
+    /// `a ^ b`, for exponents the constructor does not turn into products.
     Pow(Id<L>, Id<L>),
+    /// A builtin function of its arguments.
     Call(Func, Vec<Id<L>>),
     /// `if cond then a else b`, decided at compile time by a switch.
     Select(Cond, Id<L>, Id<L>),
+    /// A leaf of the stage: what its expressions are built on.
     Leaf(L),
 }
 
 /// A stage's leaf type. Leaves may have operands of their own (a difference
 /// operator applied to an expression); traversals see them through [`Leaf::operands`].
 pub trait Leaf: Clone + Eq + Hash {
+    /// The expressions the leaf applies to, in evaluation order; none by default.
     fn operands(&self) -> Vec<Id<Self>> {
         Vec::new()
     }
@@ -228,6 +259,8 @@ impl<L: Leaf> Node<L> {
     }
 }
 
+/// A hash-consed store of the expression nodes of one stage, with the span each
+/// node was first built at.
 pub struct Arena<L> {
     nodes: Vec<Node<L>>,
     spans: Vec<Span>,
@@ -253,22 +286,27 @@ impl<L: Leaf> Default for Arena<L> {
 }
 
 impl<L: Leaf> Arena<L> {
+    /// An empty arena.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// The node a handle refers to.
     pub fn node(&self, id: Id<L>) -> &Node<L> {
         &self.nodes[id.index()]
     }
 
+    /// The span the node was first built at, for error messages.
     pub fn span(&self, id: Id<L>) -> Span {
         self.spans[id.index()]
     }
 
+    /// Number of distinct nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
 
+    /// Whether the arena holds no node.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
@@ -296,28 +334,34 @@ impl<L: Leaf> Arena<L> {
         r
     }
 
+    /// The number `v` (`-0.0` is stored as `0.0`).
     pub fn num(&mut self, v: f64) -> Id<L> {
         // -0.0 and 0.0 are the same number to a model.
         let v = if v == 0.0 { 0.0 } else { v };
         self.intern(Node::Num(Num(v)))
     }
 
+    /// The runtime parameter with this declaration index.
     pub fn param(&mut self, index: u32) -> Id<L> {
         self.intern(Node::Param(index))
     }
 
+    /// The grid spacing along an axis (0 = x, 1 = y).
     pub fn spacing(&mut self, axis: u8) -> Id<L> {
         self.intern(Node::Spacing(axis))
     }
 
+    /// The time `t` at the start of the step.
     pub fn time(&mut self) -> Id<L> {
         self.intern(Node::Time)
     }
 
+    /// A leaf of the stage.
     pub fn leaf(&mut self, leaf: L) -> Id<L> {
         self.intern(Node::Leaf(leaf))
     }
 
+    /// The value of a number node; `None` for any other node.
     pub fn as_num(&self, id: Id<L>) -> Option<f64> {
         match self.node(id) {
             Node::Num(n) => Some(n.0),
@@ -325,10 +369,12 @@ impl<L: Leaf> Arena<L> {
         }
     }
 
+    /// Whether the node is the number `v`.
     pub fn is_num(&self, id: Id<L>, v: f64) -> bool {
         self.as_num(id) == Some(v)
     }
 
+    /// `-a`, folded for a number and cancelled for `-(-a)`.
     pub fn neg(&mut self, a: Id<L>) -> Id<L> {
         match self.node(a) {
             Node::Num(n) => {
@@ -340,6 +386,8 @@ impl<L: Leaf> Arena<L> {
         }
     }
 
+    /// `a op b`, simplified: numbers folded, neutral elements dropped, the operands
+    /// of `+` and `*` put in one order.
     pub fn bin(&mut self, op: BinOp, a: Id<L>, b: Id<L>) -> Id<L> {
         if let (Some(x), Some(y)) = (self.as_num(a), self.as_num(b)) {
             return self.num(op.apply(x, y));
@@ -436,15 +484,19 @@ impl<L: Leaf> Arena<L> {
         self.intern(Node::Bin(op, a, b))
     }
 
+    /// `a + b`, simplified as [`Arena::bin`] does.
     pub fn add(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
         self.bin(BinOp::Add, a, b)
     }
+    /// `a - b`, simplified as [`Arena::bin`] does.
     pub fn sub(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
         self.bin(BinOp::Sub, a, b)
     }
+    /// `a * b`, simplified as [`Arena::bin`] does.
     pub fn mul(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
         self.bin(BinOp::Mul, a, b)
     }
+    /// `a / b`, simplified as [`Arena::bin`] does.
     pub fn div(&mut self, a: Id<L>, b: Id<L>) -> Id<L> {
         self.bin(BinOp::Div, a, b)
     }
@@ -500,6 +552,7 @@ impl<L: Leaf> Arena<L> {
         self.intern(Node::Pow(a, b))
     }
 
+    /// The builtin `f` of `args`, folded when every argument is a number.
     pub fn call(&mut self, f: Func, args: Vec<Id<L>>) -> Id<L> {
         if args.iter().all(|&a| self.as_num(a).is_some()) {
             let x = self.as_num(args[0]).unwrap_or(0.0);
@@ -509,6 +562,7 @@ impl<L: Leaf> Arena<L> {
         self.intern(Node::Call(f, args))
     }
 
+    /// `if cond then a else b`; just `a` when both branches are the same node.
     pub fn select(&mut self, cond: Cond, a: Id<L>, b: Id<L>) -> Id<L> {
         if a == b {
             return a;
@@ -628,9 +682,14 @@ impl<L: Leaf> Arena<L> {
 
 /// How leaves and parameters print; each stage supplies its own.
 pub trait Names<L> {
+    /// Appends the printed form of a leaf to `out`.
     fn leaf(&self, leaf: &L, out: &mut String);
+    /// The name of the parameter with this declaration index.
     fn param(&self, index: u32) -> String;
+    /// The name of the switch with this declaration index.
     fn switch(&self, index: u32) -> String;
+    /// The name of the grid spacing along an axis (0 = x, 1 = y); `dx`, `dy` by
+    /// default.
     fn spacing(&self, axis: u8) -> String {
         (if axis == 0 { "dx" } else { "dy" }).to_string()
     }

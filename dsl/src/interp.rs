@@ -21,10 +21,15 @@ use ndarray::Array2;
 use std::cell::RefCell;
 use std::collections::HashMap;
 
+/// Evaluates a program's step with given parameters, spacing and switches.
 pub struct Interpreter<'p> {
+    /// The program it runs.
     pub prog: &'p Program,
+    /// Parameter values, in declaration order.
     pub params: Vec<f64>,
+    /// Grid spacing along x and y.
     pub spacing: [f64; 2],
+    /// Switch values, in declaration order.
     pub switches: Vec<bool>,
     /// Traction-free sides (left, right, bottom, top) per field index: a stress of
     /// that field (`traction`) is zero beyond them.
@@ -34,8 +39,11 @@ pub struct Interpreter<'p> {
 /// The grid shape the arrays have.
 #[derive(Clone, Copy, Debug)]
 pub struct Shape {
+    /// Interior points along x.
     pub nx: usize,
+    /// Interior points along y.
     pub ny: usize,
+    /// Halo width on every side.
     pub halo: usize,
 }
 

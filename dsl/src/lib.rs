@@ -7,6 +7,7 @@
 //! (row buffers, stages, halo) -> [`codegen`] (Rust tokens). [`interp`] evaluates the
 //! IR directly, as the reference the generated code is tested against. Every error
 //! is a [`diagnostic::Diagnostic`] pointing into the model file.
+#![warn(missing_docs)]
 pub mod ast;
 pub mod diagnostic;
 pub mod expand;
@@ -36,8 +37,11 @@ pub mod stencil;
 
 /// Every stage of one compilation, for inspection and for code generation.
 pub struct Compiled {
+    /// The checked, symbolically expanded model.
     pub module: module::Module,
+    /// The placed stencil IR.
     pub program: stencil::Program,
+    /// Row buffers, stages and halo of the program.
     pub schedule: schedule::Schedule,
 }
 

@@ -11,21 +11,31 @@ use crate::expr::{Cond, Names};
 use crate::span::{SourceFile, Span};
 use crate::sym::{SymArena, SymId, SymLeaf};
 
+/// A `param`: a value the scene may set at run time.
 #[derive(Clone, Debug)]
 pub struct ParamDef {
+    /// The parameter's name.
     pub name: String,
+    /// Its default, evaluated from the model file.
     pub default: f64,
+    /// The doc string; empty if none.
     pub doc: String,
+    /// The parameter's name at its declaration.
     pub span: Span,
 }
 
+/// A `switch`: a compile-time choice, one `const bool` of the generated model.
 #[derive(Clone, Debug)]
 pub struct SwitchDef {
+    /// The switch's name.
     pub name: String,
+    /// The doc string; empty if none.
     pub doc: String,
+    /// The switch's name at its declaration.
     pub span: Span,
 }
 
+/// How a field comes by its values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
     /// Evolved by `u' = rate`.
@@ -39,8 +49,11 @@ pub enum Role {
 /// What a storage slot (one scalar array) holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SlotKind {
+    /// A component of an evolved field.
     State,
+    /// A component of the velocity of a second-order field.
     Velocity,
+    /// A component of an input.
     Input,
 }
 
@@ -49,35 +62,55 @@ pub enum SlotKind {
 pub struct SlotDef {
     /// `phi`, `u.x`, `v.y`.
     pub name: String,
+    /// The field or input the slot belongs to (index into `Module::fields`).
     pub field: usize,
+    /// Where the slot lives: its field's location.
     pub location: Location,
+    /// What the slot holds.
     pub kind: SlotKind,
     /// The input exists only when this holds.
     pub guard: Option<Cond>,
 }
 
+/// A `field` or an `input`.
 #[derive(Clone, Debug)]
 pub struct FieldDef {
+    /// The field's name.
     pub name: String,
+    /// Its rank.
     pub rank: Rank,
+    /// Where on the staggered grid it lives.
     pub location: Location,
+    /// Evolved to first or second order, or an input.
     pub role: Role,
+    /// The doc string; empty if none.
     pub doc: String,
+    /// The field's name at its declaration.
     pub span: Span,
+    /// Its components' slots (indices into `Module::slots`), in storage order.
     pub slots: Vec<u32>,
     /// Name and slots of the velocity of a second-order field.
     pub velocity: Option<(String, Vec<u32>)>,
+    /// The switch an input exists under; always `None` for an evolved field.
     pub guard: Option<Cond>,
 }
 
+/// A `let` or `energy`: a derived value, expanded into scalar components.
 #[derive(Clone, Debug)]
 pub struct LetDef {
+    /// The value's name.
     pub name: String,
+    /// Its rank, from its expression.
     pub rank: Rank,
+    /// The location written with `@`; `None` leaves it to [`crate::place`].
     pub location: Option<Location>,
+    /// Where the `@` location was written.
     pub location_span: Option<Span>,
+    /// Declared with `energy`: a scalar the runtime can evaluate and report.
     pub is_energy: bool,
+    /// The value's name at its declaration.
     pub span: Span,
+    /// Its components (indices into `Module::let_comps`), in storage order.
     pub comps: Vec<u32>,
 }
 
@@ -86,12 +119,15 @@ pub struct LetDef {
 pub struct LetComp {
     /// `eps.xx`, or the let's name for a scalar.
     pub name: String,
+    /// The `let` it belongs to (index into `Module::lets`).
     pub let_index: usize,
+    /// Its expanded definition.
     pub value: SymId,
     /// A leaf referring to this component, at its definition.
     pub leaf: SymId,
 }
 
+/// The time integration of an update, named by its `by` clause.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Integrator {
     /// `x += dt * rate(old)`; for a second-order field `u += dt * v_old`, `v += dt * a`.
@@ -101,6 +137,7 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// The name a `by` clause uses.
     pub fn name(self) -> &'static str {
         match self {
             Integrator::ForwardEuler => "forward_euler",
@@ -109,58 +146,100 @@ impl Integrator {
     }
 }
 
+/// What a constraint of an update does; the bounds depend on no field.
 #[derive(Clone, Debug)]
 pub enum ConstraintDef {
-    Clamp { lo: SymId, hi: SymId },
-    Irreversible { below: SymId },
-    HoldUntil { time: SymId },
+    /// Keep the new value in `[lo, hi]`.
+    Clamp {
+        /// The lower bound.
+        lo: SymId,
+        /// The upper bound.
+        hi: SymId,
+    },
+    /// Where the old value is below `below` the value may not increase.
+    Irreversible {
+        /// The threshold.
+        below: SymId,
+    },
+    /// The field keeps its value while `t < time`.
+    HoldUntil {
+        /// The time until which the field is held.
+        time: SymId,
+    },
 }
 
+/// One constraint of an update, optionally under a switch.
 #[derive(Clone, Debug)]
 pub struct Constraint {
+    /// What it does.
     pub kind: ConstraintDef,
+    /// The constraint applies only when this holds.
     pub guard: Option<Cond>,
+    /// The clause in the model file.
     pub span: Span,
 }
 
+/// The update rule of an evolved field.
 #[derive(Clone, Debug)]
 pub struct UpdateDef {
+    /// The field it advances (index into `Module::fields`).
     pub field: usize,
+    /// How it steps in time.
     pub integrator: Integrator,
     /// Rate (first order) or acceleration (second order), one per component.
     pub rates: Vec<SymId>,
+    /// Its constraints, in file order.
     pub constraints: Vec<Constraint>,
     /// The `let` named by `traction`: the field's stress, zero beyond free sides.
     pub traction: Option<usize>,
+    /// The whole `update` statement.
     pub span: Span,
 }
 
+/// A checked model: what [`crate::expand`] makes of a model file.
 pub struct Module {
+    /// The model's name, from `model NAME`.
     pub name: String,
+    /// The model's doc string; empty if none.
     pub doc: String,
+    /// The model file, for diagnostics and the generated code.
     pub file: SourceFile,
+    /// The names of the grid spacings along x and y (`dx`, `dy` unless `grid
+    /// spacing` says otherwise).
     pub spacing_names: [String; 2],
+    /// Parameters, in declaration order.
     pub params: Vec<ParamDef>,
+    /// Switches, in declaration order.
     pub switches: Vec<SwitchDef>,
+    /// Fields and inputs, in declaration order.
     pub fields: Vec<FieldDef>,
+    /// Every scalar array: the components of the fields, velocities and inputs.
     pub slots: Vec<SlotDef>,
+    /// `let`s and `energy`s, in the order their expansion finished.
     pub lets: Vec<LetDef>,
+    /// The scalar components of every `let`.
     pub let_comps: Vec<LetComp>,
+    /// One update per evolved field.
     pub updates: Vec<UpdateDef>,
     /// Names of the model's functions, for printing applications.
     pub functions: Vec<String>,
+    /// The arena every symbolic expression of the module lives in.
     pub arena: SymArena,
 }
 
 impl Module {
+    /// The definition of every `let` component, indexed like `let_comps` (what a
+    /// [`crate::sym::Differentiator`] takes).
     pub fn let_values(&self) -> Vec<SymId> {
         self.let_comps.iter().map(|c| c.value).collect()
     }
 
+    /// Prints a symbolic expression with the model's names.
     pub fn display(&self, id: SymId) -> String {
         self.arena.display(id, self)
     }
 
+    /// The `let` or `energy` with this name.
     pub fn let_by_name(&self, name: &str) -> Option<&LetDef> {
         self.lets.iter().find(|l| l.name == name)
     }

@@ -1,4 +1,4 @@
-//! Model text to [`ast::Model`] with the pest grammar in `grammar.pest`.
+//! Model text to [`ast::Model`](crate::ast::Model) with the pest grammar in `grammar.pest`.
 
 use crate::ast::*;
 use crate::diagnostic::{Diagnostic, ErrorKind};
@@ -6,11 +6,15 @@ use crate::span::Span;
 use pest::Parser;
 use pest::iterators::Pair;
 
-#[derive(pest_derive::Parser)]
-#[grammar = "grammar.pest"]
-struct ModelParser;
+// pest_derive's generated `Rule::all_rules` carries no doc and cannot be given one.
+#[allow(missing_docs)]
+mod grammar {
+    #[derive(pest_derive::Parser)]
+    #[grammar = "grammar.pest"]
+    pub struct ModelParser;
+}
+use grammar::{ModelParser, Rule};
 
-/// Parses a model file. A syntax error stops parsing, so at most one is reported.
 /// Deepest nesting of parentheses and brackets the parser accepts: far beyond
 /// any formula, and well within the stack of every stage after it.
 pub const MAX_NESTING: usize = 64;
@@ -18,6 +22,7 @@ pub const MAX_NESTING: usize = 64;
 /// Deepest expression tree accepted (a sum of `n` terms is `n` deep).
 pub const MAX_DEPTH: usize = 256;
 
+/// Parses a model file. A syntax error stops parsing, so at most one is reported.
 pub fn parse(text: &str) -> Result<Model, Diagnostic> {
     check_nesting(text)?;
     pest::set_error_detail(true);

@@ -43,6 +43,8 @@ enum InterKey {
     Anonymous(StId),
 }
 
+/// Places every update and located `let` of a checked module into the stencil IR;
+/// the errors are every placement problem found.
 pub fn place(module: &Module) -> Result<Program, Vec<Diagnostic>> {
     let mut p = Placer {
         m: module,

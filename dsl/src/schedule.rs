@@ -18,6 +18,7 @@ use crate::expr::Node;
 use crate::stencil::{Access, Program, StId, constraint_values};
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
+/// How the schedule decides which intermediates to buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Strategy {
     /// Keep shared intermediates in row buffers.
@@ -27,6 +28,8 @@ pub enum Strategy {
 }
 
 impl Strategy {
+    /// The strategy with this name (`fused` or `recompute`), as the `model!` macro's
+    /// `schedule = "..."` gives it.
     pub fn from_name(name: &str) -> Option<Strategy> {
         match name {
             "fused" => Some(Strategy::Fused),
@@ -41,13 +44,16 @@ impl Strategy {
 /// columns `cols.0 .. nx + cols.1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Window {
+    /// First and last row, relative to the output row (both inclusive).
     pub rows: (i32, i32),
+    /// Column offsets of the start (from column 0) and of the end (from column `nx`).
     pub cols: (i32, i32),
 }
 
 /// One loop over a row computing several buffered intermediates with the same window.
 #[derive(Clone, Debug)]
 pub struct Stage {
+    /// The rows and columns every member is computed on.
     pub window: Window,
     /// Members in dependency order.
     pub members: Vec<u32>,
@@ -65,8 +71,11 @@ impl Stage {
     }
 }
 
+/// The plan of one step: which intermediates are buffered, in which stages, and the
+/// halo.
 #[derive(Clone, Debug)]
 pub struct Schedule {
+    /// The strategy it was made with.
     pub strategy: Strategy,
     /// Per intermediate: its stage if buffered.
     pub stage_of: Vec<Option<usize>>,
@@ -86,10 +95,13 @@ enum Context {
 }
 
 impl Schedule {
+    /// Whether intermediate `k` is kept in a row buffer (otherwise it is recomputed
+    /// where it is read).
     pub fn is_buffered(&self, k: u32) -> bool {
         self.stage_of[k as usize].is_some()
     }
 
+    /// The schedule of `prog` under `strategy`.
     pub fn new(prog: &Program, strategy: Strategy) -> Schedule {
         let n = prog.intermediates.len();
         let mut buffered = vec![false; n];

@@ -3,11 +3,14 @@
 /// A half-open byte range `start..end` into the model source.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub struct Span {
+    /// Byte offset of the first byte.
     pub start: usize,
+    /// Byte offset one past the last byte.
     pub end: usize,
 }
 
 impl Span {
+    /// The span `start..end`.
     pub fn new(start: usize, end: usize) -> Self {
         Span { start, end }
     }
@@ -17,6 +20,7 @@ impl Span {
         Span::new(self.start.min(other.start), self.end.max(other.end))
     }
 
+    /// The same byte range as a pest span.
     pub fn from_pest(span: pest::Span<'_>) -> Span {
         Span::new(span.start(), span.end())
     }
@@ -25,11 +29,14 @@ impl Span {
 /// A model file: its display name and its text.
 #[derive(Clone, Debug)]
 pub struct SourceFile {
+    /// The name diagnostics print before line and column (`fracture.pf`).
     pub name: String,
+    /// The whole text of the file.
     pub text: String,
 }
 
 impl SourceFile {
+    /// A file with this display name and text.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
         SourceFile {
             name: name.into(),

@@ -14,19 +14,38 @@ use crate::span::{SourceFile, Span};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write;
 
+/// The leaves of the stencil IR: a read at an index offset from the point being
+/// computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Access {
     /// Component `slot` of a field at index offset `(di, dj)`.
-    Read { slot: u32, di: i32, dj: i32 },
+    Read {
+        /// The slot read (index into `Program::slots`).
+        slot: u32,
+        /// Offset along x, in indices.
+        di: i32,
+        /// Offset along y, in indices.
+        dj: i32,
+    },
     /// Intermediate `id` at index offset `(di, dj)`.
-    Inter { id: u32, di: i32, dj: i32 },
+    Inter {
+        /// The intermediate read (index into `Program::intermediates`).
+        id: u32,
+        /// Offset along x, in indices.
+        di: i32,
+        /// Offset along y, in indices.
+        dj: i32,
+    },
 }
 
 impl Leaf for Access {}
 
+/// Handle of a stencil expression.
 pub type StId = Id<Access>;
+/// The arena of the stencil stage (the one in `Program::arena`).
 pub type StArena = Arena<Access>;
 
+/// Why an intermediate exists.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Origin {
     /// A component of a `let` (index into the module's `let_comps`).
@@ -35,13 +54,19 @@ pub enum Origin {
     Anonymous,
 }
 
+/// A named value computed at one location, which updates and other intermediates
+/// read at offsets.
 #[derive(Clone, Debug)]
 pub struct Intermediate {
     /// `sigma.xx`, or the source text of an anonymous value such as `g(phi)`.
     pub name: String,
+    /// Where it is computed.
     pub location: Location,
+    /// Its value at offset zero of `location`.
     pub value: StId,
+    /// The `let`'s name, or the text of the anonymous value, in the model file.
     pub span: Span,
+    /// Why it exists.
     pub origin: Origin,
     /// Declared with `energy`.
     pub is_energy: bool,
@@ -50,24 +75,47 @@ pub struct Intermediate {
     pub traction_of: Option<usize>,
 }
 
+/// What a placed constraint does; the bounds read no field.
 #[derive(Clone, Debug)]
 pub enum Constraint {
-    Clamp { lo: StId, hi: StId },
-    Irreversible { below: StId },
-    HoldUntil { time: StId },
+    /// Keep the new value in `[lo, hi]`.
+    Clamp {
+        /// The lower bound.
+        lo: StId,
+        /// The upper bound.
+        hi: StId,
+    },
+    /// Where the old value is below `below` the value may not increase.
+    Irreversible {
+        /// The threshold.
+        below: StId,
+    },
+    /// The field keeps its value while `t < time`.
+    HoldUntil {
+        /// The time until which the field is held.
+        time: StId,
+    },
 }
 
+/// A constraint of an update, placed at the update's location.
 #[derive(Clone, Debug)]
 pub struct PlacedConstraint {
+    /// What it does.
     pub kind: Constraint,
+    /// The constraint applies only when this holds.
     pub guard: Option<crate::expr::Cond>,
+    /// The clause in the model file.
     pub span: Span,
 }
 
+/// The placed update of one evolved field.
 #[derive(Clone, Debug)]
 pub struct Update {
+    /// The field it advances (index into `Program::fields`).
     pub field: usize,
+    /// The field's location, where the rates are computed.
     pub location: Location,
+    /// How it steps in time.
     pub integrator: Integrator,
     /// State slots, one per component.
     pub slots: Vec<u32>,
@@ -75,22 +123,37 @@ pub struct Update {
     pub velocity: Option<Vec<u32>>,
     /// Rate or acceleration per component, at offset zero of `location`.
     pub rates: Vec<StId>,
+    /// Its constraints, in file order.
     pub constraints: Vec<PlacedConstraint>,
+    /// The whole `update` statement.
     pub span: Span,
 }
 
+/// The stencil IR of a model: what [`crate::place`] makes of a [`crate::module::Module`].
 pub struct Program {
+    /// The model's name.
     pub name: String,
+    /// The model's doc string; empty if none.
     pub doc: String,
+    /// The model file, for comments in generated code and the IR's line references.
     pub file: SourceFile,
+    /// The names of the grid spacings along x and y.
     pub spacing_names: [String; 2],
+    /// Parameters, in declaration order (as in the module).
     pub params: Vec<ParamDef>,
+    /// Switches, in declaration order (as in the module).
     pub switches: Vec<SwitchDef>,
+    /// Fields and inputs, in declaration order (as in the module).
     pub fields: Vec<FieldDef>,
+    /// Every scalar array (as in the module); `Access::Read` indexes it.
     pub slots: Vec<SlotDef>,
+    /// Names of the model's functions.
     pub functions: Vec<String>,
+    /// The arena every stencil expression of the program lives in.
     pub arena: StArena,
+    /// Named values, each reading only earlier ones; `Access::Inter` indexes it.
     pub intermediates: Vec<Intermediate>,
+    /// One update per evolved field, in the module's order.
     pub updates: Vec<Update>,
     /// Whether a nine-point Laplacian is used (it assumes square cells).
     pub needs_square_cells: bool,
@@ -250,6 +313,8 @@ impl Program {
         !self.arena.any_leaf(id, &mut |_| true)
     }
 
+    /// Prints a stencil expression with the model's names, reads as `slot[di,dj]`
+    /// and intermediates as `%k[di,dj]`.
     pub fn display(&self, id: StId) -> String {
         self.arena.display(id, self)
     }
@@ -343,6 +408,7 @@ impl Program {
     }
 }
 
+/// The expressions a constraint holds: its bounds, threshold or time.
 pub fn constraint_values(c: &Constraint) -> Vec<StId> {
     match c {
         Constraint::Clamp { lo, hi } => vec![*lo, *hi],

@@ -9,6 +9,7 @@ use crate::diagnostic::{Diagnostic, ErrorKind};
 use crate::expr::{Arena, BinOp, Func, Id, Leaf, Node};
 use std::collections::HashMap;
 
+/// A spatial (difference or averaging) operator, still unplaced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Spatial {
     /// One-sided difference along an axis (0 = x, 1 = y), divided by the spacing.
@@ -22,6 +23,7 @@ pub enum Spatial {
 }
 
 impl Spatial {
+    /// The operator's name in a model file: `ddx`, `ddy`, `lap5`, `lap9`, `avg`.
     pub fn name(self) -> &'static str {
         match self {
             Spatial::Diff(0) => "ddx",
@@ -33,6 +35,7 @@ impl Spatial {
     }
 }
 
+/// The leaves of symbolic expressions.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum SymLeaf {
     /// A scalar component of a field, velocity or input (index into `Module::slots`).
@@ -47,9 +50,13 @@ pub enum SymLeaf {
     /// that it is evaluated where its arguments live and averaged from there.
     /// `value` is the inlined body; `args` are kept for printing.
     Apply {
+        /// The function (index into `Module::functions`).
         func: u32,
+        /// How often the function was differentiated by its first parameter.
         primes: u32,
+        /// The argument values, one scalar each.
         args: Vec<SymId>,
+        /// The body, differentiated `primes` times, with the arguments substituted.
         value: SymId,
     },
 }
@@ -64,14 +71,19 @@ impl Leaf for SymLeaf {
     }
 }
 
+/// Handle of a symbolic expression.
 pub type SymId = Id<SymLeaf>;
+/// The arena of the symbolic stage (the one in `Module::arena`).
 pub type SymArena = Arena<SymLeaf>;
 
 /// A variable to differentiate with respect to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Var {
+    /// A field, velocity or input component (index into `Module::slots`).
     Slot(u32),
+    /// A `let` component (index into `Module::let_comps`).
     Let(u32),
+    /// A parameter of the function being differentiated, by position.
     Arg(u32),
 }
 
@@ -86,6 +98,7 @@ impl Var {
 
 /// Symbolic differentiation of pointwise expressions.
 pub struct Differentiator<'a> {
+    /// The arena the expressions live in and the derivatives are built in.
     pub arena: &'a mut SymArena,
     /// Definitions of the `let` components, for the chain rule through them.
     pub let_values: &'a [SymId],
@@ -93,6 +106,8 @@ pub struct Differentiator<'a> {
 }
 
 impl<'a> Differentiator<'a> {
+    /// A differentiator over `arena`; `let_values[c]` is the definition of `let`
+    /// component `c`.
     pub fn new(arena: &'a mut SymArena, let_values: &'a [SymId]) -> Self {
         Differentiator {
             arena,

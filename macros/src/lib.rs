@@ -14,6 +14,7 @@
 //! macro never panics. The generated code refers to `::stagger_runtime`, which the
 //! invoking crate must depend on.
 
+#![warn(missing_docs)]
 use proc_macro::TokenStream;
 use proc_macro2::Span;
 use quote::quote;
@@ -58,6 +59,10 @@ impl Parse for Args {
     }
 }
 
+/// Compiles the model file at the given path into a module of Rust kernels:
+/// `model!("path.pf")`, optionally with `schedule = "fused" | "recompute"` and
+/// `module = "name"`. Errors in the model become `compile_error!`s that point
+/// into the file.
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
     match expand(input.into()) {

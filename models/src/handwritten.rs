@@ -22,21 +22,33 @@ use stagger_runtime::{Field, FreeSides, Grid, Location, Model, ModelInfo};
 /// Parameters in the order of `fracture.pf`.
 #[derive(Clone, Debug)]
 pub struct Params {
+    /// Lame modulus `lambda`.
     pub lambda: f64,
+    /// Shear modulus `mu`.
     pub mu: f64,
+    /// Thermal expansion coefficient `alpha`.
     pub alpha: f64,
+    /// Critical elastic energy density `Ec`.
     pub ec: f64,
+    /// Phase-field diffusion coefficient `D`.
     pub d: f64,
+    /// Damping in broken material (the 0.2 of eqs 4.1.5-4.1.6).
     pub c_broken: f64,
+    /// `phi` is held fixed while `t < t_hold`.
     pub t_hold: f64,
+    /// Where `phi < phi_heal` it may not increase.
     pub phi_heal: f64,
+    /// Amplitude of the temperature change, `gamma`.
     pub gamma: f64,
 }
 
+/// The hand-written fracture model, a [`Model`] with the same slots as the
+/// generated `fracture` (without the `five_point` switch, which stays off).
 pub struct HandFracture {
     grid: Grid,
+    /// Parameter values; change them between steps.
     pub p: Params,
-    switches: [bool; 3],
+    switches: [bool; 4],
     h: usize,
     /// ux uy vx vy phi dT f, as the generated model orders its slots.
     fields: Vec<Field<f64>>,
@@ -64,6 +76,8 @@ fn info() -> &'static ModelInfo {
 }
 
 impl HandFracture {
+    /// A model on `grid` with the default parameters and every field zero, for
+    /// these values of the `thermal`, `damping` and `bounded` switches.
     pub fn new(grid: Grid, thermal: bool, damping: bool, bounded: bool) -> Self {
         let h = 1;
         let locs = [
@@ -106,7 +120,7 @@ impl HandFracture {
                 phi_heal: d[7].default,
                 gamma: d[8].default,
             },
-            switches: [thermal, damping, bounded],
+            switches: [thermal, damping, bounded, false],
             h,
             fields,
             next,

@@ -2,6 +2,7 @@
 //! by the macro, the stability limits of its explicit scheme, and a hand-written
 //! kernel of the same scheme for tests and benchmarks.
 
+#![warn(missing_docs)]
 stagger_macros::model!("fracture.pf");
 stagger_macros::model!(
     "fracture.pf",
@@ -13,6 +14,7 @@ stagger_macros::model!(
 stagger_macros::model!("antiplane.pf");
 
 pub mod handwritten;
+pub mod naive;
 pub mod stability;
 
 use stagger_runtime::cli::ModelEntry;

@@ -18,8 +18,10 @@
 
 use stagger_runtime::scene::Scene;
 
+/// The largest stable time steps of the fracture scheme's parts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Limits {
+    /// Elastic waves: `dx / c_p`.
     pub elastic: f64,
     /// Diffusion alone.
     pub diffusion: f64,

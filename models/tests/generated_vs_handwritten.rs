@@ -157,7 +157,7 @@ fn thermal_comparison(free: bool) {
     }
     let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let (mut generated, mut hand) = both(&scene);
-    assert_eq!(generated.switches, vec![true, true, true]);
+    assert_eq!(generated.switches, vec![true, true, true, false]);
     assert_eq!(generated.model.free_sides(0).any(), free);
     assert_eq!(hand.model.free_sides(0).any(), free);
     let dt = *scene.spec.time.dt.get_ref();
@@ -178,4 +178,30 @@ fn thermal_comparison(free: bool) {
     // The load did something: the heated side moved.
     let ux = generated.model.field("u.x").unwrap().interior();
     assert!(ux.iter().any(|v| v.abs() > 1e-3));
+}
+
+/// The naive whole-array kernel (the benchmarks' baseline) computes the same
+/// scheme: against the hand-written one from the same state, with the same
+/// tolerance and reasoning as above.
+#[test]
+fn naive_ndarray_kernel_matches_the_hand_written_one() {
+    let scene = reduced();
+    let hand = scene.setup::<f64>(&fracture::INFO, handwritten::build);
+    let naive = scene.setup::<f64>(&fracture::INFO, stagger_models::naive::build);
+    let (mut hand, mut naive) = (hand.unwrap(), naive.unwrap());
+    let dt = *scene.spec.time.dt.get_ref();
+    for n in 0..2000 {
+        for s in [&mut hand, &mut naive] {
+            s.boundaries.apply(&mut *s.model);
+            s.model.step(n as f64 * dt, dt);
+        }
+    }
+    for name in ["u.x", "u.y", "v.x", "v.y", "phi"] {
+        let d = relative_difference(&*hand.model, &*naive.model, name);
+        eprintln!("{name}: {d:.2e}");
+        assert!(
+            d.is_finite() && d < 1e-10,
+            "{name} differs by {d:e} after 2000 steps"
+        );
+    }
 }

@@ -27,6 +27,7 @@ pub struct RowRing<T> {
 }
 
 impl<T: Real> RowRing<T> {
+    /// A ring of `rows` zeroed rows of `stride` values each.
     pub fn new(rows: usize, stride: usize) -> Self {
         RowRing {
             rows,
@@ -35,12 +36,14 @@ impl<T: Real> RowRing<T> {
         }
     }
 
+    /// Row `r` (any row number; it lives in slot `r mod rows`).
     #[inline]
     pub fn row(&self, r: isize) -> &[T] {
         let k = r.rem_euclid(self.rows as isize) as usize;
         &self.data[k * self.stride..(k + 1) * self.stride]
     }
 
+    /// Row `r`, to write: it replaces whichever row shared its slot.
     #[inline]
     pub fn row_mut(&mut self, r: isize) -> &mut [T] {
         let k = r.rem_euclid(self.rows as isize) as usize;

@@ -19,17 +19,24 @@ use crate::model::Model;
 use crate::real::Real;
 use std::fmt;
 
+/// One side of the rectangular domain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Side {
+    /// Low x (column 0).
     Left,
+    /// High x.
     Right,
+    /// Low y (row 0).
     Bottom,
+    /// High y.
     Top,
 }
 
 impl Side {
+    /// Every side, in the order rules and free sides are stored in.
     pub const ALL: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
 
+    /// The side's name in scene files: `left`, `right`, `bottom`, `top`.
     pub fn name(self) -> &'static str {
         match self {
             Side::Left => "left",
@@ -59,7 +66,12 @@ pub enum Rule {
     /// Wraps around to the opposite side (give it on both).
     Periodic,
     /// Reflection about a plane; `odd` flips the sign.
-    Mirror { odd: bool, plane: Plane },
+    Mirror {
+        /// Odd parity: reflected values change sign.
+        odd: bool,
+        /// The line the reflection is about.
+        plane: Plane,
+    },
     /// Points beyond the boundary (halo, and on the low side the boundary line of a
     /// vertex-like field) keep the values they had when the boundaries were set up:
     /// a held displacement, a prescribed value.
@@ -77,7 +89,7 @@ pub enum Rule {
 }
 
 impl Rule {
-    /// Parses the scene spelling: `periodic`, `hold`, `copy`, `zero_flux`,
+    /// Parses the scene spelling: `periodic`, `hold`, `copy`, `zero_flux`, `free`,
     /// `mirror_even`, `mirror_odd`, optionally `@vertex` or `@cell` (default
     /// `@vertex`) after a mirror.
     pub fn parse(text: &str) -> Result<Rule, String> {
@@ -146,11 +158,13 @@ pub struct Boundaries {
 }
 
 impl Boundaries {
+    /// Boundaries with these rules (`rules[slot][side]`) and nothing captured yet.
     pub fn new(rules: Vec<[Rule; 4]>) -> Self {
         let held = vec![None; rules.len()];
         Boundaries { rules, held }
     }
 
+    /// The same rule on every side of each of `slots` slots.
     pub fn uniform(slots: usize, rule: Rule) -> Self {
         Boundaries::new(vec![[rule; 4]; slots])
     }

@@ -45,19 +45,26 @@ pub struct Provenance {
 /// One array as stored.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ArrayHeader {
+    /// Name of the slot it holds (`phi`, `u.x`).
     pub slot: String,
+    /// Array rows, halo included.
     pub rows: usize,
+    /// Array columns, halo included.
     pub cols: usize,
 }
 
 /// Everything but the arrays.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Header {
+    /// Name of the model the run used.
     pub model: String,
+    /// `"f32"` or `"f64"`, the float type the run stepped in.
     pub precision: String,
+    /// How the run was started.
     pub provenance: Provenance,
     /// Steps done.
     pub step: u64,
+    /// Simulated time after those steps.
     pub time: f64,
     /// Columns the moving window has moved.
     pub shifts: u64,
@@ -67,13 +74,16 @@ pub struct Header {
     pub track: Vec<(f64, Tip)>,
     /// The largest intact energy density seen so far.
     pub max_energy: Option<f64>,
+    /// The arrays that follow the header, in order.
     pub arrays: Vec<ArrayHeader>,
 }
 
 /// A checkpoint read back.
 #[derive(Clone, Debug)]
 pub struct Checkpoint {
+    /// The file it was read from.
     pub path: PathBuf,
+    /// Everything but the arrays.
     pub header: Header,
     /// The arrays, in header order, row-major with the halo.
     pub data: Vec<Vec<f64>>,
@@ -83,11 +93,14 @@ pub struct Checkpoint {
 /// memory between checks).
 #[derive(Clone, Debug)]
 pub struct State {
+    /// Slot and shape of each array.
     pub arrays: Vec<ArrayHeader>,
+    /// The arrays, in the same order, row-major with the halo, as `f64`.
     pub data: Vec<Vec<f64>>,
 }
 
 impl State {
+    /// Copies every allocated slot of `model`, halo included.
     pub fn capture<T: Real>(model: &dyn Model<T>) -> State {
         let mut arrays = Vec::new();
         let mut data = Vec::new();

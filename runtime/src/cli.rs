@@ -10,8 +10,11 @@ use std::path::PathBuf;
 
 /// A model the binary can run.
 pub struct ModelEntry {
+    /// What the model file declares (its name is what scenes ask for).
     pub info: &'static ModelInfo,
+    /// Builds the `f64` kernels for a grid and the switch values, in declaration order.
     pub build_f64: fn(Grid, &[bool]) -> Box<dyn Model<f64>>,
+    /// Builds the `f32` kernels (`precision = "f32"` in a scene).
     pub build_f32: fn(Grid, &[bool]) -> Box<dyn Model<f32>>,
     /// The generated IR, for `describe`.
     pub ir: &'static str,

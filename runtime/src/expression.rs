@@ -17,6 +17,7 @@ enum Node {
     Call(Func, Vec<Node>),
 }
 
+/// A scene expression, ready to evaluate at every point.
 #[derive(Clone, Debug)]
 pub struct PointExpr {
     root: Node,

@@ -18,6 +18,8 @@ pub struct Field<T> {
 }
 
 impl<T: Real> Field<T> {
+    /// An allocated field of zeros at `location` on `grid`, with `halo` rows and
+    /// columns on every side.
     pub fn zeros(grid: &Grid, location: Location, halo: usize) -> Self {
         Field {
             data: Array2::from_elem((grid.ny + 2 * halo, grid.nx + 2 * halo), T::zero()),
@@ -56,22 +58,27 @@ impl<T: Real> Field<T> {
         }
     }
 
+    /// Whether the field holds its array (false for [`Field::unallocated`]).
     pub fn is_allocated(&self) -> bool {
         self.allocated
     }
 
+    /// Halo width, the same on every side.
     pub fn halo(&self) -> usize {
         self.halo
     }
 
+    /// Where on the grid the field lives.
     pub fn location(&self) -> Location {
         self.location
     }
 
+    /// Interior points along x.
     pub fn nx(&self) -> usize {
         self.nx
     }
 
+    /// Interior points along y.
     pub fn ny(&self) -> usize {
         self.ny
     }
@@ -102,12 +109,14 @@ impl<T: Real> Field<T> {
             [(j0 + h) * stride..(j1 + h) * stride]
     }
 
+    /// The value at point `(i, j)`; halo points have indices `-h..0` and `n..n + h`.
     #[inline]
     pub fn get(&self, i: isize, j: isize) -> T {
         let h = self.halo as isize;
         self.data[[(j + h) as usize, (i + h) as usize]]
     }
 
+    /// Sets the value at point `(i, j)`, halo points included.
     #[inline]
     pub fn set(&mut self, i: isize, j: isize, v: T) {
         let h = self.halo as isize;
@@ -120,6 +129,7 @@ impl<T: Real> Field<T> {
         self.data.slice(s![h..h + self.ny, h..h + self.nx])
     }
 
+    /// The interior, indexed `[j, i]`, to write.
     pub fn interior_mut(&mut self) -> ArrayViewMut2<'_, T> {
         let h = self.halo;
         let (nx, ny) = (self.nx, self.ny);
@@ -131,6 +141,7 @@ impl<T: Real> Field<T> {
         &self.data
     }
 
+    /// The whole array, halo included, to write.
     pub fn array_mut(&mut self) -> &mut Array2<T> {
         &mut self.data
     }

@@ -5,9 +5,13 @@
 /// the x-edge runs from it along +x, the y-edge along +y.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Location {
+    /// The vertex `(i, j)` itself.
     Vertex,
+    /// The cell centre, `(i + 1/2, j + 1/2)`.
     Cell,
+    /// The midpoint of the edge along x, `(i + 1/2, j)`.
     XEdge,
+    /// The midpoint of the edge along y, `(i, j + 1/2)`.
     YEdge,
 }
 
@@ -22,6 +26,7 @@ impl Location {
         }
     }
 
+    /// The location's keyword in model files: `vertex`, `cell`, `xedge`, `yedge`.
     pub fn name(self) -> &'static str {
         match self {
             Location::Vertex => "vertex",
@@ -37,13 +42,18 @@ impl Location {
 /// (index `nx` or `ny`) are boundary points held in the halo.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
+    /// Cells along x.
     pub nx: usize,
+    /// Cells along y.
     pub ny: usize,
+    /// Cell width along x (length).
     pub dx: f64,
+    /// Cell height along y (length).
     pub dy: f64,
 }
 
 impl Grid {
+    /// A grid of `nx * ny` cells of size `dx * dy`.
     pub fn new(nx: usize, ny: usize, dx: f64, dy: f64) -> Self {
         Grid { nx, ny, dx, dy }
     }
@@ -54,6 +64,7 @@ impl Grid {
         ((i as f64 + ox) * self.dx, (j as f64 + oy) * self.dy)
     }
 
+    /// Number of cells, `nx * ny` (the interior points of every location).
     pub fn cells(&self) -> usize {
         self.nx * self.ny
     }

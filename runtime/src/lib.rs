@@ -8,6 +8,7 @@
 //!
 //! Generated code refers to this crate as `::stagger_runtime`.
 
+#![warn(missing_docs)]
 pub mod bands;
 pub mod boundary;
 pub mod field;

@@ -37,8 +37,10 @@ pub struct Limit {
     pub field: String,
     /// 1 (forward Euler) or 2 (semi-implicit Euler).
     pub order: u32,
-    /// Where the patch was centred, and why there.
+    /// Where the patch was centred: interior point `(i, j)`.
     pub at: (usize, usize),
+    /// Why there, as the report words it: `at the centre of the grid`, or where
+    /// an energy is largest.
     pub place: String,
     /// The dominant eigenvalue of the linearised rate (negative: decay; a
     /// positive one is a physical growth rate and sets no limit).

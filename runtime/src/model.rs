@@ -6,6 +6,7 @@ use crate::real::Real;
 use crate::traction::FreeSides;
 use ndarray::Array2;
 
+/// What a slot holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SlotKind {
     /// Part of the evolved state.
@@ -16,16 +17,23 @@ pub enum SlotKind {
     Input,
 }
 
+/// A runtime parameter of the model (`param` in the model file).
 #[derive(Debug)]
 pub struct ParamInfo {
+    /// The parameter's name, as scenes and `--set` write it.
     pub name: &'static str,
+    /// Its default from the model file.
     pub default: f64,
+    /// Its doc string; empty if none.
     pub doc: &'static str,
 }
 
+/// A compile-time switch of the model (`switch` in the model file).
 #[derive(Debug)]
 pub struct SwitchInfo {
+    /// The switch's name, as a scene's `[switches]` writes it.
     pub name: &'static str,
+    /// Its doc string; empty if none.
     pub doc: &'static str,
 }
 
@@ -36,33 +44,45 @@ pub struct SlotInfo {
     pub name: &'static str,
     /// The field it belongs to: `u` for `u.x` and for its velocity `v.x`.
     pub field: &'static str,
+    /// Where on the staggered grid it lives.
     pub location: Location,
+    /// What it holds.
     pub kind: SlotKind,
     /// How far outside the interior the step reads it.
     pub halo: usize,
+    /// The doc string of its field; empty if none.
     pub doc: &'static str,
 }
 
 /// A quantity the model can evaluate on request (its `let`s and energies).
 #[derive(Debug)]
 pub struct DerivedInfo {
+    /// `E_el`, or `sigma.xx` for a component.
     pub name: &'static str,
+    /// Where it is evaluated.
     pub location: Location,
+    /// Declared with `energy`.
     pub is_energy: bool,
 }
 
 /// What the model file declared, for the runtime and for users.
 #[derive(Debug)]
 pub struct ModelInfo {
+    /// The model's name, from its `model` statement (what a scene's `model` names).
     pub name: &'static str,
+    /// The model's doc string; empty if none.
     pub doc: &'static str,
     /// Path of the model file the kernels were generated from.
     pub source_path: &'static str,
     /// The model file's text (the runtime derives stability limits from it).
     pub source: &'static str,
+    /// Parameters, in declaration order (the indices [`Model::set_param`] takes).
     pub params: &'static [ParamInfo],
+    /// Switches, in declaration order.
     pub switches: &'static [SwitchInfo],
+    /// Every scalar array, in slot order (the indices [`Model::slot`] takes).
     pub slots: &'static [SlotInfo],
+    /// Derived quantities (the indices [`Model::derived`] takes).
     pub derived: &'static [DerivedInfo],
     /// Halo width every array is allocated with.
     pub halo: usize,
@@ -76,14 +96,17 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// Index of the slot with this name (`phi`, `u.x`).
     pub fn slot_index(&self, name: &str) -> Option<usize> {
         self.slots.iter().position(|s| s.name == name)
     }
 
+    /// Index of the parameter with this name.
     pub fn param_index(&self, name: &str) -> Option<usize> {
         self.params.iter().position(|p| p.name == name)
     }
 
+    /// Index of the switch with this name.
     pub fn switch_index(&self, name: &str) -> Option<usize> {
         self.switches.iter().position(|p| p.name == name)
     }
@@ -96,15 +119,20 @@ impl ModelInfo {
 /// boundary conditions) before each step. After a step the halos of the evolved
 /// fields are stale.
 pub trait Model<T: Real>: Send + Sync {
+    /// What the model file declares.
     fn info(&self) -> &'static ModelInfo;
+    /// The grid the model was built on.
     fn grid(&self) -> &Grid;
     /// The switch values this instance was compiled for, in declaration order.
     fn switches(&self) -> &[bool];
     /// Parameter values in declaration order.
     fn params(&self) -> Vec<f64>;
+    /// Sets the parameter with this index (into `info().params`); an index out of
+    /// range is ignored.
     fn set_param(&mut self, index: usize, value: f64);
     /// The array of a slot; `None` if this variant does not allocate it.
     fn slot(&self, index: usize) -> Option<&Field<T>>;
+    /// The array of a slot, to write; `None` if this variant does not allocate it.
     fn slot_mut(&mut self, index: usize) -> Option<&mut Field<T>>;
     /// Advances the evolved fields from time `t` by `dt`.
     fn step(&mut self, t: f64, dt: f64);
@@ -121,16 +149,20 @@ pub trait Model<T: Real>: Send + Sync {
     /// such field; scenes refuse `free` for it before this is called.
     fn set_free_sides(&mut self, _field: usize, _sides: FreeSides) {}
 
+    /// The array of the slot with this name (`phi`, `u.x`); `None` if there is no
+    /// such slot or this variant does not allocate it.
     fn field(&self, name: &str) -> Option<&Field<T>> {
         self.info().slot_index(name).and_then(|k| self.slot(k))
     }
 
+    /// The array of the slot with this name, to write; `None` as for [`Model::field`].
     fn field_mut(&mut self, name: &str) -> Option<&mut Field<T>> {
         self.info()
             .slot_index(name)
             .and_then(move |k| self.slot_mut(k))
     }
 
+    /// The current value of the parameter with this name.
     fn param(&self, name: &str) -> Option<f64> {
         self.info().param_index(name).map(|k| self.params()[k])
     }

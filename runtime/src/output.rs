@@ -108,8 +108,11 @@ pub fn read_npy(path: &Path) -> io::Result<ndarray::Array2<f64>> {
 /// One array for a `.vti` file: vertex data (`(ny + 1) x (nx + 1)`, the boundary
 /// vertices included) or cell data (`ny x nx`), indexed `[j, i]`.
 pub struct VtkArray<'a> {
+    /// The array's name in the file (`phi`, `u.x`, `E_el`).
     pub name: &'a str,
+    /// Point data on the vertices; otherwise cell data.
     pub on_vertices: bool,
+    /// The values, of the shape `on_vertices` implies.
     pub values: ArrayView2<'a, f64>,
 }
 

@@ -35,15 +35,23 @@ pub const HYSTERESIS: f64 = 2.0;
 /// Cells x must fall back from its largest value before the tip counts as turning back.
 pub const TURN_BACK: f64 = 20.0;
 
+/// What [`analyse`] finds in a crack's path; lengths in cells.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathSummary {
+    /// `"straight"`, `"oscillating"` or `"other"`.
     pub regime: &'static str,
+    /// The median y of the first fifth of the track after start-up.
     pub centre: f64,
     /// `(t, x)` of the turning point that ends the longest straight stretch.
     pub onset: Option<(f64, f64)>,
+    /// Alternating peaks and troughs, as `(x, y)`.
     pub turning_points: Vec<(f64, f64)>,
+    /// Mean x distance from a turning point to the next of its kind, over the
+    /// steady part; `None` with fewer than three turning points there.
     pub wavelength: Option<f64>,
+    /// Half the mean height between neighbouring turning points of the steady part.
     pub amplitude: Option<f64>,
+    /// Lowest and highest y of the steady part's turning points.
     pub y_range: Option<(f64, f64)>,
     /// x where the tip turned back, and how far back it went.
     pub turn_back: Option<(f64, f64)>,

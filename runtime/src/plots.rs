@@ -1,7 +1,9 @@
-//! Plots of a run's tip record, drawn with `plotters` as SVG (text included; a
+//! Plots drawn with `plotters`: a run's tip record as SVG (text included; a
 //! browser or any SVG viewer shows them, no font needed on the machine):
 //! `tip_x.svg` (tip x against t) and `tip_path.svg` (the path, y against x, at
-//! equal scale on both axes).
+//! equal scale on both axes); and scatter figures as PNG ([`pareto_png`]), whose
+//! text uses the DejaVu Sans font shipped in `runtime/assets/` (its licence
+//! beside it), so they draw the same on a machine without fonts.
 
 use crate::tip::Tip;
 use plotters::prelude::*;
@@ -28,6 +30,8 @@ pub fn tip_plots(dir: &Path, title: &str, track: &[(f64, Tip)], ny: usize) -> st
     if track.is_empty() {
         return Ok(());
     }
+    // Text is laid out with the shipped font even in SVG (plotters measures it).
+    register_font();
     let (t0, t1) = range(track.iter().map(|p| p.0));
     let (x0, x1) = range(track.iter().map(|p| p.1.x));
     {
@@ -82,4 +86,91 @@ pub fn tip_plots(dir: &Path, title: &str, track: &[(f64, Tip)], ny: usize) -> st
         root.present().map_err(err)?;
     }
     Ok(())
+}
+
+/// The shipped font, registered with plotters once.
+fn register_font() {
+    static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // A font that does not load leaves plotters without text: the figure is
+        // still drawn (and the error would show as missing labels, not a crash).
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// A log-log scatter of `(cost, error, label, on_front)` as a PNG: the points on
+/// the Pareto front red, joined and labelled; the others blue. Errors of zero are
+/// drawn at 1e-6.
+pub fn pareto_png(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[(f64, f64, String, bool)],
+) -> std::io::Result<()> {
+    register_font();
+    let (w, h) = (960u32, 640u32);
+    let floor = |e: f64| e.max(1e-6);
+    let (x0, x1) = range(points.iter().map(|p| p.0));
+    let (y0, y1) = range(points.iter().map(|p| floor(p.1)));
+    let mut buffer = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (x0 / 1.3..x1 * 1.3).log_scale(),
+                (y0 / 2.0..y1 * 2.0).log_scale(),
+            )
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_label_formatter(&|v| format!("{v:.2}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .filter(|p| !p.3)
+                    .map(|p| Circle::new((p.0, floor(p.1)), 4, BLUE.mix(0.6).filled())),
+            )
+            .map_err(err)?;
+        let mut front: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.3)
+            .map(|p| (p.0, floor(p.1)))
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(front.clone(), &RED))
+            .map_err(err)?;
+        chart
+            .draw_series(front.iter().map(|p| Circle::new(*p, 6, RED.filled())))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                points.iter().filter(|p| p.3).map(|p| {
+                    Text::new(format!("  {}", p.2), (p.0, floor(p.1)), ("sans-serif", 13))
+                }),
+            )
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut enc = png::Encoder::new(file, w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(err)?;
+    writer.write_image_data(&buffer).map_err(err)?;
+    writer.finish().map_err(err)
 }

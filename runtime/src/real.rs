@@ -10,6 +10,7 @@ pub trait Real: num_traits::Float + Default + Debug + Display + Send + Sync + 's
     const NAME: &'static str;
     /// A literal of the model file, rounded to this type.
     fn lit(x: f64) -> Self;
+    /// The value as `f64` (exact for both types), for checks and output.
     fn as_f64(self) -> f64;
 }
 

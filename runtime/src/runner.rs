@@ -17,11 +17,14 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// How to run a scene, beyond what the scene itself says.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
+    /// The output folder; created if missing.
     pub out: PathBuf,
     /// Overrides the scene's end time.
     pub t_end: Option<f64>,
+    /// Show a progress bar on the terminal.
     pub progress: bool,
     /// How the run was started, stored in its checkpoints.
     pub provenance: Provenance,
@@ -29,32 +32,53 @@ pub struct RunOptions {
     pub resume: Option<Checkpoint>,
 }
 
+/// What a run did, written to `summary.json` at its end.
 #[derive(Serialize, Debug, Clone)]
 pub struct Summary {
+    /// The scene file's name as given.
     pub scene: String,
+    /// The model's name.
     pub model: String,
+    /// `"f32"` or `"f64"`.
     pub precision: String,
+    /// Every switch and its value.
     pub switches: Vec<(String, bool)>,
     /// Every parameter as the run used it.
     pub params: Vec<(String, f64)>,
+    /// Cells along x.
     pub nx: usize,
+    /// Cells along y.
     pub ny: usize,
+    /// Grid spacing along x.
     pub dx: f64,
+    /// Grid spacing along y.
     pub dy: f64,
+    /// Time step.
     pub dt: f64,
+    /// Steps done, those before a resumed checkpoint included.
     pub steps: u64,
+    /// Time reached: `steps * dt`.
     pub t_end: f64,
+    /// How the run ended: `finished`, `blew_up`, `left_band`, `invalid_schedule`,
+    /// `io_error`, or `stopped: ...` by the scene's `stop`.
     pub status: String,
+    /// What went wrong, for a run that did not finish.
     pub message: Option<String>,
+    /// Seconds the run took, outputs included.
     pub wall_seconds: f64,
     /// Seconds spent stepping: the boundary fill and the step kernel.
     pub step_seconds: f64,
+    /// Cells times steps, per second of stepping.
     pub cell_updates_per_second: f64,
+    /// Threads of the rayon pool the step ran on.
     pub threads: usize,
+    /// The crack speed of [`Summary::speed_fit`], if a fit was possible.
     pub crack_speed: Option<f64>,
     /// Columns the moving window moved.
     pub window_shifts: u64,
+    /// The straight line fitted to the tip's track.
     pub speed_fit: Option<SpeedFit>,
+    /// The last tip measured.
     pub final_tip: Option<Tip>,
     /// The largest energy density of intact material at the output times (the
     /// tip's `energy`, where `phi >= level`): what the reaction term's stability
@@ -65,7 +89,9 @@ pub struct Summary {
 /// A run that did not finish; the outputs written so far stay.
 #[derive(Debug)]
 pub struct RunFailure {
+    /// What went wrong and what was kept, for the user.
     pub message: String,
+    /// The summary of the run so far, when it got as far as writing one.
     pub summary: Option<Summary>,
 }
 
@@ -144,8 +170,12 @@ fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let snapshot =
-            name.contains("_t") && [".png", ".npy", ".vti"].iter().any(|e| name.ends_with(e));
+        // `<slot>_t<T>.png|npy|vti`: the stem ends in `_t` and a number.
+        let snapshot = [".png", ".npy", ".vti"].iter().any(|e| {
+            name.strip_suffix(e)
+                .and_then(|stem| stem.rsplit_once("_t"))
+                .is_some_and(|(_, t)| t.parse::<f64>().is_ok())
+        });
         let saved = (name.starts_with("checkpoint_") && name.ends_with(".ckpt"))
             || name.starts_with("last_good")
             || name == "tip_x.svg"
@@ -211,6 +241,10 @@ fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(bool, Ar
     values(setup, name, t).map(|a| (false, a))
 }
 
+/// Runs a scene (from its initial state, or from `opts.resume`) to its end time,
+/// writing the tip record, snapshots, checkpoints and summary into `opts.out` as it
+/// goes. A run that blows up, leaves a band or cannot write fails with the summary
+/// so far.
 pub fn run<T: Real>(
     scene: &Scene,
     mut setup: Setup<T>,

@@ -16,20 +16,26 @@ use stagger_dsl::span::{SourceFile, Span};
 use std::collections::BTreeMap;
 use toml::Spanned;
 
+/// A scene file as written: every table and key, with spans for messages.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct SceneSpec {
     /// Name of the model (as in its `model` statement).
     pub model: Spanned<String>,
+    /// One line, shown by `stagger scenes` and in reports.
     #[serde(default)]
     pub description: String,
     /// `f64` (default) or `f32`.
     #[serde(default)]
     pub precision: Option<Spanned<String>>,
+    /// The grid: cells and spacing.
     pub grid: GridSpec,
+    /// Time step, end time and watchdog.
     pub time: TimeSpec,
+    /// Values of the model's compile-time switches; unlisted ones are off.
     #[serde(default)]
     pub switches: BTreeMap<Spanned<String>, bool>,
+    /// Parameter values; unlisted ones keep the model's defaults.
     #[serde(default)]
     pub params: BTreeMap<Spanned<String>, f64>,
     /// Numbers the expressions of this file may use by name.
@@ -43,8 +49,10 @@ pub struct SceneSpec {
     /// Boundary rules by slot (`u.x`), field (`u`, also its velocity) or `default`.
     #[serde(default)]
     pub boundary: BTreeMap<Spanned<String>, Spanned<Sides>>,
+    /// What the run writes, and when.
     #[serde(default)]
     pub output: OutputSpec,
+    /// When to stop before the end time.
     #[serde(default)]
     pub stop: StopSpec,
     /// Parameters that change with time: `gamma = "400 + 100 min(t, 2000) / 2000"`,
@@ -60,6 +68,7 @@ pub struct SceneSpec {
     pub checkpoint: CheckpointSpec,
 }
 
+/// The `[checkpoint]` table.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct CheckpointSpec {
@@ -83,6 +92,7 @@ impl Default for CheckpointSpec {
     }
 }
 
+/// The `[window]` table: a moving window (chapter 4).
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct WindowSpec {
@@ -99,19 +109,27 @@ fn default_fill() -> String {
     "copy".to_string()
 }
 
+/// The `[grid]` table.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
+    /// Cells along x (at least 4).
     pub nx: usize,
+    /// Cells along y (at least 4).
     pub ny: usize,
+    /// Spacing along x (length).
     pub dx: f64,
+    /// Spacing along y (length).
     pub dy: f64,
 }
 
+/// The `[time]` table.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSpec {
+    /// The time step; refused past the model's stability limits unless forced.
     pub dt: Spanned<f64>,
+    /// End time of the run (`--t-end` overrides it).
     pub t_end: f64,
     /// Steps between checks that every field is finite.
     #[serde(default = "default_check_every")]
@@ -130,19 +148,28 @@ fn default_check_every() -> u64 {
 #[derive(Deserialize, Debug, Clone)]
 #[serde(untagged)]
 pub enum Sides {
+    /// `u = "periodic"`: the same rule on every side.
     All(String),
+    /// `u = { left = "...", top = "..." }`: a rule per side.
     Each(EachSide),
 }
 
+/// A rule for each side; a side left out falls back to a wider entry (the field's,
+/// then `default`).
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct EachSide {
+    /// Rule of the left side (low x).
     pub left: Option<String>,
+    /// Rule of the right side (high x).
     pub right: Option<String>,
+    /// Rule of the bottom side (low y).
     pub bottom: Option<String>,
+    /// Rule of the top side (high y).
     pub top: Option<String>,
 }
 
+/// The `[output]` table.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
@@ -183,6 +210,7 @@ fn default_every() -> f64 {
     1.0
 }
 
+/// The `[output.tip]` table: crack-tip tracking.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct TipSpec {
@@ -215,6 +243,7 @@ fn default_behind() -> f64 {
     20.0
 }
 
+/// The `[stop]` table.
 #[derive(Deserialize, Debug, Clone, Default)]
 #[serde(deny_unknown_fields)]
 pub struct StopSpec {
@@ -225,7 +254,9 @@ pub struct StopSpec {
 /// A parsed scene and its text, for messages.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// The scene file's name and text, which errors point into.
     pub file: SourceFile,
+    /// What the file says.
     pub spec: SceneSpec,
 }
 
@@ -248,12 +279,16 @@ fn span_of<T>(s: &Spanned<T>) -> Span {
 
 /// A model built from a scene: state initialised, boundaries captured.
 pub struct Setup<T: Real> {
+    /// The model, its state set to the initial conditions with halos filled.
     pub model: Box<dyn Model<T>>,
+    /// The boundary rules of every slot, with the held values captured.
     pub boundaries: Boundaries,
+    /// The switch values the model was built with, in declaration order.
     pub switches: Vec<bool>,
 }
 
 impl Scene {
+    /// Reads and parses a scene file; an unreadable file is an error like any other.
     pub fn load(path: &std::path::Path) -> Result<Scene, SceneError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| {
@@ -269,6 +304,8 @@ impl Scene {
         Scene::parse(&name, &text)
     }
 
+    /// Parses scene text; `name` is the file name its errors show. Only the TOML
+    /// and its keys are checked here; [`Scene::check`] checks it against a model.
     pub fn parse(name: &str, text: &str) -> Result<Scene, SceneError> {
         let file = SourceFile::new(name, text);
         let spec: SceneSpec = toml::from_str(text).map_err(|e| {
@@ -350,11 +387,13 @@ impl Scene {
         }
     }
 
+    /// The grid the scene asks for.
     pub fn grid(&self) -> Grid {
         let g = &self.spec.grid;
         Grid::new(g.nx, g.ny, g.dx, g.dy)
     }
 
+    /// Whether the scene asks for single precision (`precision = "f32"`).
     pub fn precision_is_f32(&self) -> bool {
         self.spec
             .precision
@@ -896,7 +935,9 @@ impl Scene {
 
 /// A parameter that follows an expression of time.
 pub struct Scheduled {
+    /// The parameter it drives (index into `ModelInfo::params`).
     pub param: usize,
+    /// Its value as an expression of `t`.
     pub value: PointExpr,
 }
 

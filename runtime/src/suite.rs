@@ -23,16 +23,20 @@ use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+/// A suite file: scenes to run and what a source reports for each.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Suite {
+    /// Heading of the report.
     pub title: String,
+    /// Snapshot times shown in the report's pictures.
     #[serde(default)]
     pub pictures: Vec<f64>,
     /// `speed` (chapter 3: crack speed and shape) or `path` (chapter 4: the path's
     /// regime, onset, wavelength and amplitude, see [`crate::path`]).
     #[serde(default = "default_measure")]
     pub measure: String,
+    /// The `[[case]]` entries, in the order they run.
     #[serde(rename = "case")]
     pub cases: Vec<Case>,
 }
@@ -41,12 +45,17 @@ fn default_measure() -> String {
     "speed".into()
 }
 
+/// One `[[case]]` of a suite.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
+    /// The scene file, relative to the suite file.
     pub scene: PathBuf,
+    /// The case's name in the table and the plots (`eta = 20`).
     pub label: String,
+    /// The crack speed the source reports.
     pub speed: Option<f64>,
+    /// The shape the source reports: `straight` or `branched`.
     pub shape: Option<String>,
     /// What the source reports for the path, in words (chapter 4).
     pub reported: Option<String>,
@@ -55,6 +64,7 @@ pub struct Case {
 }
 
 impl Suite {
+    /// Reads and parses a suite file.
     pub fn load(path: &Path) -> Result<Suite, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read suite {}: {e}", path.display()))?;
@@ -65,22 +75,30 @@ impl Suite {
 /// What one finished case measured.
 #[derive(Debug, Clone)]
 pub struct Measured {
+    /// The tip record: `(t, x, y, branches)` per row of tip.csv.
     pub track: Vec<(f64, f64, f64, usize)>,
     /// Every column of tip.csv by its header name (`x_energy`, `gamma`), empty
     /// cells as NaN.
     pub columns: std::collections::BTreeMap<String, Vec<f64>>,
+    /// The fitted crack speed of the summary, if any.
     pub speed: Option<f64>,
+    /// How the run ended (the summary's `status`).
     pub status: String,
+    /// Seconds the run took.
     pub wall_seconds: f64,
+    /// Stepping throughput of the run.
     pub cell_updates_per_second: f64,
-    /// Grid width, and whether a moving window ran (then there is no far edge).
+    /// Grid width in cells (infinite if the summary lacks it).
     pub nx: f64,
     /// Grid height in cells.
     pub ny: f64,
+    /// Grid spacing along x (0.2 for summaries older than the field).
     pub dx: f64,
+    /// Whether a moving window ran (then there is no far edge).
     pub window: bool,
 }
 
+/// Reads what a finished case wrote into its folder: `tip.csv` and `summary.json`.
 pub fn read_case(dir: &Path) -> Result<Measured, String> {
     let tip = std::fs::read_to_string(dir.join("tip.csv"))
         .map_err(|e| format!("{}: {e}", dir.join("tip.csv").display()))?;

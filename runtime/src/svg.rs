@@ -3,8 +3,11 @@
 
 use std::fmt::Write;
 
+/// One line of a plot.
 pub struct Series {
+    /// Its name in the legend.
     pub label: String,
+    /// The points, in data coordinates, joined in order.
     pub points: Vec<(f64, f64)>,
     /// Dashed, for reference lines.
     pub dashed: bool,
@@ -12,15 +15,23 @@ pub struct Series {
     pub colour: usize,
 }
 
+/// A line plot: axes, series and a legend.
 pub struct Plot {
+    /// Text above the plot.
     pub title: String,
+    /// Text under the x axis.
     pub x_label: String,
+    /// Text beside the y axis.
     pub y_label: String,
+    /// The lines, drawn in order.
     pub series: Vec<Series>,
-    /// Fixed axis ranges; computed from the data when `None`.
+    /// Fixed x range; computed from the data when `None`.
     pub x_range: Option<(f64, f64)>,
+    /// Fixed y range; computed from the data when `None`.
     pub y_range: Option<(f64, f64)>,
+    /// Width of the image, in SVG pixels.
     pub width: f64,
+    /// Height of the image, in SVG pixels.
     pub height: f64,
 }
 
@@ -75,6 +86,7 @@ fn escape(s: &str) -> String {
 }
 
 impl Plot {
+    /// The plot as an SVG document.
     pub fn render(&self) -> String {
         let (w, h) = (self.width, self.height);
         let (left, right, top, bottom) = (70.0, 20.0, 40.0, 55.0);

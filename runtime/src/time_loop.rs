@@ -13,11 +13,17 @@ pub const DIVERGED: f64 = 1e100;
 /// A field stopped being finite, or passed [`DIVERGED`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlowUp {
+    /// Steps done when the check found it.
     pub step: u64,
+    /// Simulated time at that step.
     pub time: f64,
+    /// The first slot found with such a value.
     pub slot: String,
+    /// Interior column of the value.
     pub i: usize,
+    /// Interior row of the value.
     pub j: usize,
+    /// The value itself: NaN, infinite, or past [`DIVERGED`].
     pub value: f64,
     /// Every other slot that is not finite either.
     pub others: Vec<String>,

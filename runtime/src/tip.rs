@@ -7,6 +7,7 @@
 use ndarray::ArrayView2;
 use serde::Serialize;
 
+/// The crack tip found in one picture of the phase field.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Tip {
     /// Rightmost crossing of the level, interpolated between points.
@@ -134,12 +135,17 @@ pub struct SpeedFit {
     pub speed: f64,
     /// Slope in grid units per time unit.
     pub slope: f64,
+    /// Coefficient of determination of the fit (1: the points lie on the line).
     pub r_squared: f64,
     /// The window fitted: times and tip positions.
     pub t_from: f64,
+    /// Time of the last sample fitted.
     pub t_to: f64,
+    /// Tip x (grid units) at the first sample fitted.
     pub x_from: f64,
+    /// Tip x (grid units) at the last sample fitted.
     pub x_to: f64,
+    /// Number of samples fitted.
     pub points: usize,
 }
 

@@ -23,6 +23,7 @@ use crate::real::Real;
 pub struct FreeSides(pub [bool; 4]);
 
 impl FreeSides {
+    /// Whether any side is free.
     pub fn any(&self) -> bool {
         self.0.iter().any(|&f| f)
     }

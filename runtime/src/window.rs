@@ -21,6 +21,7 @@ pub enum Fill {
 }
 
 impl Fill {
+    /// The fill a scene's `window.fill` names: `copy` or `extrapolate`.
     pub fn parse(text: &str) -> Option<Fill> {
         match text {
             "copy" => Some(Fill::Copy),

@@ -313,8 +313,11 @@ pub fn mutate(rng: &mut Rng, seeds: &[String]) -> String {
 /// Totals of a fuzzing run.
 #[derive(Debug, Default, Clone)]
 pub struct Tally {
+    /// Inputs tried.
     pub inputs: u64,
+    /// Inputs that compiled to Rust that parses.
     pub accepted: u64,
+    /// Inputs refused with diagnostics.
     pub refused: u64,
     /// The inputs that failed, with why.
     pub failures: Vec<(String, String)>,

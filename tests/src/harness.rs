@@ -9,10 +9,12 @@ use stagger_runtime::{Field, Model};
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator from `seed`; every seed, zero included, gives a usable state.
     pub fn new(seed: u64) -> Self {
         Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         let mut x = self.0;
         x ^= x >> 12;
@@ -51,6 +53,8 @@ pub struct Reference {
     spacing: [f64; 2],
     /// Free sides per field of the program, copied from the model.
     free: Vec<[bool; 4]>,
+    /// The interpreter's state: per slot, a copy of the model's array, or `None`
+    /// where the model does not allocate the slot.
     pub fields: Vec<Option<Field<f64>>>,
     shape: Shape,
 }
@@ -86,6 +90,7 @@ impl Reference {
         }
     }
 
+    /// Fills the halos of the copied state with the model's boundary rules.
     pub fn apply(&mut self, bcs: &Boundaries, grid: &stagger_runtime::Grid) {
         for (k, f) in self.fields.iter_mut().enumerate() {
             if let Some(f) = f {
@@ -117,6 +122,7 @@ impl Reference {
             .collect()
     }
 
+    /// Advances the copied state from `t` by `dt` with the interpreter.
     pub fn step(&mut self, t: f64, dt: f64) {
         let mut arrays = self.arrays();
         self.interpreter().step(&mut arrays, self.shape, t, dt);
@@ -127,6 +133,8 @@ impl Reference {
         }
     }
 
+    /// Derived quantity `index` (as in `ModelInfo::derived`) of the copied state at
+    /// time `t`, on the interior, indexed `[j, i]`.
     pub fn derived(&self, index: usize, t: f64) -> stagger_runtime::ndarray::Array2<f64> {
         let interp = self.interpreter();
         let arrays = self.arrays();
@@ -154,7 +162,17 @@ pub fn max_diff(a: &Field<f64>, b: &Field<f64>) -> f64 {
     a.interior()
         .iter()
         .zip(b.interior().iter())
-        .map(|(x, y)| if x == y { 0.0 } else { (x - y).abs() })
+        // Equal values (and NaN in both) differ by 0; NaN in one of them by
+        // infinity, which `f64::max` would otherwise drop.
+        .map(|(x, y)| {
+            if x == y || (x.is_nan() && y.is_nan()) {
+                0.0
+            } else if (x - y).is_nan() {
+                f64::INFINITY
+            } else {
+                (x - y).abs()
+            }
+        })
         .fold(0.0, f64::max)
 }
 

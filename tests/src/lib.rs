@@ -1,6 +1,7 @@
 //! Shared code of the workspace tests: the models compiled by the macro and a
 //! harness that runs a generated model beside the reference interpreter.
 
+#![warn(missing_docs)]
 stagger_macros::model!("models/small/diffusion.pf");
 stagger_macros::model!("models/small/allen_cahn.pf");
 stagger_macros::model!("models/small/elastic_wave.pf");
@@ -21,3 +22,4 @@ stagger_macros::model!("models/small/stressed_plate.pf");
 
 pub mod fuzz;
 pub mod harness;
+stagger_macros::model!("models/small/invariant_calls.pf");

@@ -142,3 +142,15 @@ fn a_model_whose_names_collide_with_the_generators_matches_interpreter_bitwise()
         assert_bitwise(&mut *m, state::SOURCE, 100, 0.005);
     }
 }
+
+#[test]
+fn functions_of_parameters_alone_match_interpreter_bitwise() {
+    for s in [0.5, 1.5] {
+        let grid = Grid::new(16, 12, 0.5, 0.5);
+        let mut m = invariant_calls::build::<f64>(grid, &[]);
+        let k = m.info().param_index("s").unwrap();
+        m.set_param(k, s);
+        randomize(&mut *m, &mut Rng::new(9), &|_| (0.0, 1.0));
+        assert_bitwise(&mut *m, invariant_calls::SOURCE, 40, 0.01);
+    }
+}

@@ -334,10 +334,12 @@ pub fn generate(
                     }
                 }
 
+                /// The current state, one array per slot (halo included).
                 pub fn state(&self) -> &State<T> {
                     &self.now
                 }
 
+                /// The current state, to set initial conditions or edit fields between steps.
                 pub fn state_mut(&mut self) -> &mut State<T> {
                     &mut self.now
                 }
@@ -503,12 +505,18 @@ fn invariants_tokens(
             Node::Call(f, args) => {
                 let a = value(args[0], inv);
                 let m = ident(f.name());
-                match args.get(1) {
-                    Some(&b) => {
+                // As in `emit`: `ln` is `Float`'s natural logarithm, and `step` a
+                // comparison.
+                match (f, args.get(1)) {
+                    (_, Some(&b)) => {
                         let b = value(b, inv);
                         quote! { #a.#m(#b) }
                     }
-                    None => quote! { #a.#m() },
+                    (crate::expr::Func::Log, None) => quote! { #a.ln() },
+                    (crate::expr::Func::Step, None) => {
+                        quote! { (if #a >= T::lit(0.0) { T::lit(1.0) } else { T::lit(0.0) }) }
+                    }
+                    (_, None) => quote! { #a.#m() },
                 }
             }
             Node::Select(c, a, b) => {

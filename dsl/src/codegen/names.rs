@@ -41,6 +41,7 @@ pub fn sanitize(name: &str) -> String {
     }
 }
 
+/// An identifier with this exact text, at the call site.
 pub fn ident(name: &str) -> Ident {
     Ident::new(name, Span::call_site())
 }
@@ -54,6 +55,7 @@ pub fn with_offset(base: &str, di: i32, dj: i32) -> String {
     }
 }
 
+/// An offset as it appears in an identifier: `0`, `m1` for -1, `p2` for +2.
 pub fn signed(v: i32) -> String {
     match v {
         0 => "0".into(),
@@ -69,6 +71,7 @@ pub struct Namer {
 }
 
 impl Namer {
+    /// A namer that never hands out the generator's own kernel names.
     pub fn new() -> Self {
         let mut n = Namer::default();
         n.used.extend(INTERNAL.iter().map(|s| s.to_string()));
@@ -128,6 +131,7 @@ pub struct ModelNames {
 }
 
 impl ModelNames {
+    /// Every name for the program, each kind from its own namer.
     pub fn new(prog: &crate::stencil::Program) -> Self {
         let mut fields = Namer::new();
         let slots = prog.slots.iter().map(|s| fields.fresh(&s.name)).collect();

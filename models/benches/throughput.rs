@@ -1,0 +1,309 @@
+//! Throughput of one chapter-3 fracture step for every kernel, grid size,
+//! precision and thread count, against the memory bandwidth measured in the same
+//! run: `cargo bench -p stagger-models --bench throughput` prints a Markdown table
+//! (medians of repeated steps) and the roofline figures.
+//!
+//! Kernels: the generated one (fused schedule; recompute schedule; the general
+//! kernel with every switch on and its terms zero, against the chapter-3
+//! specialisation), the hand-written two-pass kernel, the naive whole-array
+//! `ndarray` version and the reference interpreter. One cell-update advances every
+//! field of one cell and its vertex by one step. The roofline bound: the fused
+//! chapter-3 step must read `ux uy vx vy phi` and write them once, 80 bytes per
+//! cell-update in f64 (40 in f32); the triad `a = b + s c` over arrays as large as
+//! the state gives the bandwidth.
+
+use rayon::prelude::*;
+use stagger_models::{fracture, fracture_recompute, handwritten, naive};
+use stagger_runtime::scene::{Scene, Setup};
+use stagger_runtime::{Model, Real};
+use std::hint::black_box;
+use std::time::Instant;
+
+const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
+
+type Build<T> = fn(stagger_runtime::Grid, &[bool]) -> Box<dyn Model<T>>;
+
+fn scene(nx: usize, ny: usize) -> Scene {
+    let text = SCENE
+        .replace("nx = 800", &format!("nx = {nx}"))
+        .replace("ny = 400", &format!("ny = {ny}"));
+    Scene::parse("bench.toml", &text).unwrap()
+}
+
+fn setup<T: Real>(s: &Scene, build: Build<T>) -> Setup<T> {
+    let mut s = s.setup::<T>(&fracture::INFO, build).unwrap();
+    // Past the start-up hold, so every kernel does all its work.
+    s.model
+        .set_param(fracture::INFO.param_index("t_hold").unwrap(), 0.0);
+    s
+}
+
+/// A state 2000 steps in: from rest, the fields ahead of the waves are denormal
+/// numbers, and arithmetic on those is many times slower than on the real state.
+fn warm(s: &Scene) -> Vec<Option<stagger_runtime::Field<f64>>> {
+    let mut m = setup::<f64>(s, fracture::build::<f64>);
+    for n in 0..2000 {
+        m.boundaries.apply(&mut *m.model);
+        m.model.step(n as f64 * 0.002, 0.002);
+    }
+    (0..m.model.info().slots.len())
+        .map(|k| m.model.slot(k).cloned())
+        .collect()
+}
+
+fn load<T: Real>(m: &mut dyn Model<T>, state: &[Option<stagger_runtime::Field<f64>>]) {
+    for (k, f) in state.iter().enumerate() {
+        if let (Some(src), Some(dst)) = (f, m.slot_mut(k)) {
+            for (d, v) in dst.array_mut().iter_mut().zip(src.array().iter()) {
+                *d = T::lit(*v);
+            }
+        }
+    }
+}
+
+/// Median seconds of one step (boundaries and kernel) over `reps` steps.
+fn time_steps<T: Real>(m: &mut Setup<T>, reps: usize) -> f64 {
+    let mut t: Vec<f64> = (0..reps)
+        .map(|n| {
+            let start = Instant::now();
+            m.boundaries.apply(&mut *m.model);
+            m.model.step(4.0 + n as f64 * 0.002, 0.002);
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+/// Median bytes per second of the triad over `n` doubles per array.
+fn triad(n: usize) -> f64 {
+    let b = vec![1.0f64; n];
+    let c = vec![2.0f64; n];
+    let mut a = vec![0.0f64; n];
+    let mut t: Vec<f64> = (0..30)
+        .map(|_| {
+            let start = Instant::now();
+            a.par_chunks_mut(1 << 15)
+                .zip(b.par_chunks(1 << 15))
+                .zip(c.par_chunks(1 << 15))
+                .for_each(|((a, b), c)| {
+                    for k in 0..a.len() {
+                        a[k] = b[k] + 1.5 * c[k];
+                    }
+                });
+            black_box(&a);
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    24.0 * n as f64 / t[t.len() / 2]
+}
+
+struct Row {
+    size: String,
+    threads: usize,
+    kernel: &'static str,
+    precision: &'static str,
+    seconds: f64,
+    cells: usize,
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; any other argument filters by kernel name.
+    let filter: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let wanted = |k: &str| filter.is_empty() || filter.iter().any(|f| k.contains(f.as_str()));
+    let mut rows = Vec::new();
+    let mut roof = Vec::new();
+    for (nx, ny) in [(400, 200), (800, 400)] {
+        let s = scene(nx, ny);
+        let state = warm(&s);
+        let cells = nx * ny;
+        let reps = if cells > 100_000 { 40 } else { 80 };
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut push = |kernel, precision, seconds| {
+                    rows.push(Row {
+                        size: format!("{nx}x{ny}"),
+                        threads,
+                        kernel,
+                        precision,
+                        seconds,
+                        cells,
+                    })
+                };
+                let mut run64 = |kernel: &'static str, build: Build<f64>, reps: usize| {
+                    if wanted(kernel) {
+                        let mut m = setup::<f64>(&s, build);
+                        load(&mut *m.model, &state);
+                        time_steps(&mut m, reps)
+                    } else {
+                        f64::NAN
+                    }
+                };
+                let fused = run64("generated fused", fracture::build::<f64>, reps);
+                push("generated fused", "f64", fused);
+                push(
+                    "generated recompute",
+                    "f64",
+                    run64(
+                        "generated recompute",
+                        fracture_recompute::build::<f64>,
+                        reps,
+                    ),
+                );
+                push(
+                    "hand-written two-pass",
+                    "f64",
+                    run64("hand-written", handwritten::build, reps),
+                );
+                push(
+                    "naive ndarray",
+                    "f64",
+                    run64("naive", naive::build, reps / 4),
+                );
+                if wanted("general") {
+                    // Every switch on, the terms zero: dT = 0, f = 0, c_broken = 0.
+                    let mut m = s
+                        .setup::<f64>(&fracture::INFO, |g, _| {
+                            fracture::build::<f64>(g, &[true, true, true])
+                        })
+                        .unwrap();
+                    m.model
+                        .set_param(fracture::INFO.param_index("t_hold").unwrap(), 0.0);
+                    m.model
+                        .set_param(fracture::INFO.param_index("c_broken").unwrap(), 0.0);
+                    load(&mut *m.model, &state);
+                    push(
+                        "generated general (all switches on, terms zero)",
+                        "f64",
+                        time_steps(&mut m, reps),
+                    );
+                }
+                if wanted("generated fused") {
+                    let mut m = setup::<f32>(&s, fracture::build::<f32>);
+                    load(&mut *m.model, &state);
+                    push("generated fused", "f32", time_steps(&mut m, reps));
+                }
+                if wanted("interpreter") && threads == 1 && cells <= 100_000 {
+                    push("reference interpreter", "f64", interpreter(&s, &state));
+                }
+                // Bandwidth at the size of the state: 5 evolved slots and their
+                // next values, f64, with halos.
+                let n = 10 * (nx + 2) * (ny + 2);
+                roof.push((format!("{nx}x{ny}"), threads, triad(n), fused, cells));
+            });
+        }
+    }
+    print_table(&rows, &roof);
+}
+
+/// The interpreter on the same state, one step (it is sequential and slow).
+fn interpreter(s: &Scene, state: &[Option<stagger_runtime::Field<f64>>]) -> f64 {
+    use stagger_dsl::interp::{Interpreter, Shape};
+    let prog = stagger_runtime::limits::program(fracture::INFO.source, "fracture.pf").unwrap();
+    let mut m = setup::<f64>(s, fracture::build::<f64>);
+    load(&mut *m.model, state);
+    m.boundaries.apply(&mut *m.model);
+    let g = *m.model.grid();
+    let mut interp = Interpreter::new(&prog, g.dx, g.dy);
+    interp.params = m.model.params();
+    interp.switches = m.model.switches().to_vec();
+    let mut arrays: Vec<_> = (0..fracture::INFO.slots.len())
+        .map(|k| match m.model.slot(k) {
+            Some(f) => f.array().clone(),
+            None => ndarray::Array2::zeros((1, g.nx + 2)),
+        })
+        .collect();
+    let shape = Shape {
+        nx: g.nx,
+        ny: g.ny,
+        halo: fracture::INFO.halo,
+    };
+    let mut t: Vec<f64> = (0..3)
+        .map(|_| {
+            let start = Instant::now();
+            interp.step(&mut arrays, shape, 4.0, 0.002);
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[1]
+}
+
+fn print_table(rows: &[Row], roof: &[(String, usize, f64, f64, usize)]) {
+    println!(
+        "| grid | threads | kernel | precision | ms per step | cell-updates/s | vs hand-written |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for r in rows.iter().filter(|r| r.seconds.is_finite()) {
+        let hand = rows
+            .iter()
+            .find(|h| {
+                h.size == r.size && h.threads == r.threads && h.kernel == "hand-written two-pass"
+            })
+            .map(|h| h.seconds);
+        let ratio = hand.map_or(String::new(), |h| format!("{:.2}x", h / r.seconds));
+        println!(
+            "| {} | {} | {} | {} | {:.3} | {:.3e} | {ratio} |",
+            r.size,
+            r.threads,
+            r.kernel,
+            r.precision,
+            1e3 * r.seconds,
+            r.cells as f64 / r.seconds
+        );
+    }
+    println!();
+    println!(
+        "| grid | threads | triad GB/s | bound at 80 B/cell-update | fused f64 achieved | fraction of bound |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for (size, threads, bw, fused, cells) in roof {
+        let bound = bw / 80.0;
+        let achieved = *cells as f64 / fused;
+        println!(
+            "| {size} | {threads} | {:.1} | {bound:.3e} | {achieved:.3e} | {:.0}% |",
+            bw / 1e9,
+            100.0 * achieved / bound
+        );
+    }
+    let ratio = |size: &str, a: (&str, &str, usize), b: (&str, &str, usize)| {
+        let find = |(k, p, t): (&str, &str, usize)| {
+            rows.iter()
+                .find(|r| r.size == size && r.kernel == k && r.precision == p && r.threads == t)
+                .map(|r| r.seconds)
+        };
+        match (find(a), find(b)) {
+            (Some(x), Some(y)) => format!("{:.2}", y / x),
+            _ => "-".into(),
+        }
+    };
+    println!();
+    for size in ["400x200", "800x400"] {
+        println!(
+            "{size}: f32 / f64 throughput (fused, 1 thread) {}; 2 threads / 1 thread (fused f64) {}; chapter-3 specialisation / general kernel (1 thread) {}",
+            ratio(
+                size,
+                ("generated fused", "f32", 1),
+                ("generated fused", "f64", 1)
+            ),
+            ratio(
+                size,
+                ("generated fused", "f64", 2),
+                ("generated fused", "f64", 1)
+            ),
+            ratio(
+                size,
+                ("generated fused", "f64", 1),
+                ("generated general (all switches on, terms zero)", "f64", 1)
+            ),
+        );
+    }
+}

@@ -174,3 +174,81 @@ pub fn pareto_png(
     writer.write_image_data(&buffer).map_err(err)?;
     writer.finish().map_err(err)
 }
+
+/// The colour of `v` on a viridis-like map from `lo` (dark violet) to `hi`
+/// (yellow); grey for a value that is not finite.
+fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.25, [59.0, 82.0, 139.0]),
+        (0.5, [33.0, 145.0, 140.0]),
+        (0.75, [94.0, 201.0, 98.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    if !v.is_finite() {
+        return RGBColor(128, 128, 128);
+    }
+    let s = if hi > lo {
+        ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let k = STOPS.iter().position(|p| p.0 >= s).unwrap_or(4).max(1);
+    let ((s0, c0), (s1, c1)) = (STOPS[k - 1], STOPS[k]);
+    let w = (s - s0) / (s1 - s0);
+    let mix = |i: usize| (c0[i] + w * (c1[i] - c0[i])).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
+}
+
+/// A field (indexed `[j, i]`, drawn with y up) as a PNG with a colour map, a
+/// colour bar labelled with its range, and a title. Small grids are scaled up.
+pub fn field_png(
+    path: &Path,
+    a: ndarray::ArrayView2<'_, f64>,
+    lo: f64,
+    hi: f64,
+    title: &str,
+) -> std::io::Result<()> {
+    register_font();
+    let (ny, nx) = a.dim();
+    let s = (640 / nx.max(1)).clamp(1, 4) as u32;
+    let (pw, ph) = (nx as u32 * s, ny as u32 * s);
+    let (x0, y0) = (10i32, 34i32);
+    let (w, h) = (pw + 130, ph.max(120) + 46);
+    let mut buffer = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let text = |size| ("sans-serif", size).into_text_style(&root);
+        root.draw_text(title, &text(16), (x0, 8)).map_err(err)?;
+        for py in 0..ph {
+            let j = ny - 1 - (py / s) as usize;
+            for px in 0..pw {
+                let c = colour(a[[j, (px / s) as usize]], lo, hi);
+                root.draw_pixel((x0 + px as i32, y0 + py as i32), &c)
+                    .map_err(err)?;
+            }
+        }
+        let bx = x0 + pw as i32 + 16;
+        let bh = ph.max(120);
+        for py in 0..bh {
+            let v = hi - (hi - lo) * py as f64 / (bh - 1).max(1) as f64;
+            for dx in 0..16 {
+                root.draw_pixel((bx + dx, y0 + py as i32), &colour(v, lo, hi))
+                    .map_err(err)?;
+            }
+        }
+        for (py, v) in [(0, hi), (bh / 2, 0.5 * (lo + hi)), (bh - 1, lo)] {
+            root.draw_text(&format!("{v:.3}"), &text(13), (bx + 22, y0 + py as i32 - 6))
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut enc = png::Encoder::new(file, w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(err)?;
+    writer.write_image_data(&buffer).map_err(err)?;
+    writer.finish().map_err(err)
+}

@@ -5,7 +5,7 @@
 //! summary says how it ended.
 
 use crate::checkpoint::{self, Checkpoint, Provenance, State};
-use crate::output::{VtkArray, write_npy, write_png, write_pvd, write_vti};
+use crate::output::{VtkArray, write_npy, write_pvd, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::{check_band, check_finite};
@@ -430,7 +430,8 @@ pub fn run<T: Real>(
                         let p = rec
                             .out
                             .join(format!("{}_t{}.png", name.replace('.', "_"), ts));
-                        write_png(&p, a.view(), lo, hi, 1)
+                        let title = format!("{name} at t = {ts}  ({})", scene.file.name);
+                        crate::plots::field_png(&p, a.view(), lo, hi, &title)
                             .map_err(|e| io_fail("a picture", &p, e))?;
                     }
                 }

@@ -247,3 +247,34 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn set_reaches_any_scene_key() {
+    let dir = std::env::temp_dir().join(format!("stagger-e2e-set-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = short_scene(&dir);
+    let out = dir.join("out");
+    run_quietly(
+        &scene,
+        &out,
+        &[
+            "--set",
+            "time.t_end=0.5",
+            "--set",
+            "output.snapshots=[0.5]",
+            "--set",
+            "precision=f32",
+            "--set",
+            "grid.nx=120",
+            "--set",
+            "eta=7",
+        ],
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["precision"], "f32");
+    assert_eq!(s["nx"], 120);
+    assert_eq!(s["t_end"], 0.5);
+    assert!(out.join("phi_t0.5.png").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

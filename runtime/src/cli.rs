@@ -178,8 +178,21 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             if let Some(dir) = resume {
                 return resume_run(models, &dir, t_end, !quiet);
             }
-            let Ok(set) = parse_sets(&set) else { return 2 };
+            let (edits, plain): (Vec<String>, Vec<String>) =
+                set.into_iter().partition(|s| is_scene_key(s));
+            let Ok(set) = parse_sets(&plain) else {
+                return 2;
+            };
             let scene = scene.expect("clap requires a scene without --resume");
+            if !edits.is_empty() {
+                return match edit_scene(&scene, &edits) {
+                    Ok(edited) => run_scene(models, &edited, out, t_end, !quiet, force, &set),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        2
+                    }
+                };
+            }
             run_scene(models, &scene, out, t_end, !quiet, force, &set)
         }
         Command::Reproduce {
@@ -596,6 +609,74 @@ fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
 }
 
 /// `NAME=VALUE` pairs from the command line.
+/// Whether `--set KEY=VALUE` edits the scene file itself (a dotted key such as
+/// `time.dt` or `grid.nx`, or a top-level key) rather than a constant or parameter.
+fn is_scene_key(set: &str) -> bool {
+    let key = set.split_once('=').map_or(set, |(k, _)| k).trim();
+    key.contains('.') || ["precision", "description", "model"].contains(&key)
+}
+
+/// Applies `--set` edits of scene keys (`time.dt=0.001`, `grid.nx=400`,
+/// `output.snapshots=[10, 20]`, `initial.u.y="0"`; a value that is not TOML is
+/// taken as a string) to the scene file, and writes the edited scene beside the
+/// run as `out/<stem>.edited.toml`: that file is what runs (its outputs go to
+/// `out/<stem>.edited` unless `--out` says otherwise) and what checkpoints store.
+fn edit_scene(path: &std::path::Path, edits: &[String]) -> Result<PathBuf, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read scene {}: {e}", path.display()))?;
+    let mut doc: toml::Table =
+        toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+    for edit in edits {
+        let Some((key, raw)) = edit.split_once('=') else {
+            return Err(format!("--set takes KEY=VALUE, not `{edit}`"));
+        };
+        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
+        let mut parts: Vec<String> = key.trim().split('.').map(str::to_string).collect();
+        // Keys of [initial] and [boundary] are slot names, which contain dots.
+        if parts.len() > 2 && ["initial", "boundary"].contains(&parts[0].as_str()) {
+            let rest = parts[1..].join(".");
+            parts.truncate(1);
+            parts.push(rest);
+        }
+        // Initial conditions and schedules are expressions: text, whatever it looks like.
+        let value = if ["initial", "schedule"].contains(&parts[0].as_str()) {
+            toml::Value::String(raw.trim().trim_matches('"').to_string())
+        } else {
+            value
+        };
+        let (last, tables) = parts.split_last().expect("split yields one part");
+        let mut table = &mut doc;
+        for t in tables {
+            let entry = table
+                .entry(t.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            table = entry.as_table_mut().ok_or_else(|| {
+                format!("--set {key}: `{t}` is not a table in {}", path.display())
+            })?;
+        }
+        table.insert(last.clone(), value);
+    }
+    let stem = path
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    std::fs::create_dir_all("out").map_err(|e| format!("cannot create out/: {e}"))?;
+    let edited = PathBuf::from("out").join(format!("{stem}.edited.toml"));
+    let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
+    std::fs::write(
+        &edited,
+        format!(
+            "# {} with --set {}\n{body}",
+            path.display(),
+            edits.join(" --set ")
+        ),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", edited.display()))?;
+    Ok(edited)
+}
+
 fn parse_sets(sets: &[String]) -> Result<Vec<(String, f64)>, ()> {
     sets.iter()
         .map(|s| {

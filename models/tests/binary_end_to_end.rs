@@ -278,3 +278,29 @@ fn set_reaches_any_scene_key() {
     assert!(out.join("phi_t0.5.png").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every shipped scene passes `stagger check` (its model's checks and the derived
+/// stability limits): a change to a model or to the checks that broke one shows here.
+#[test]
+fn every_shipped_scene_checks_clean() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.ends_with(".toml") || name.ends_with(".suite.toml") {
+            continue;
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_stagger"))
+            .args(["check", p.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{name}:\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        n += 1;
+    }
+    assert!(n >= 9, "only {n} scenes");
+}

@@ -344,6 +344,7 @@ pub fn run<T: Real>(
     let mut message = None;
     let mut done = n0;
     let started_step_seconds = step_seconds;
+    let mut stopped = false;
     let tip_spec = spec.output.tip.clone();
     // Tips are reported in material coordinates: window x plus the columns shifted.
     let observe = |setup: &Setup<T>,
@@ -595,10 +596,12 @@ pub fn run<T: Real>(
                 && p.x > limit
             {
                 status = "stopped: the tip passed stop.tip_x_beyond".into();
-                break;
+                stopped = true;
             }
         }
-        if save {
+        // A run stopped early keeps its last state too (it was checked at this
+        // output step), so `--resume --t-end` can look further.
+        if save || (stopped && ckpt_every > 0) {
             let h = header(done, shifts, step_seconds, &rec, rec.track.len());
             if let Err(e) = checkpoint::write(&opts.out, &h, &good.4, spec.checkpoint.keep) {
                 status = "io_error".into();
@@ -608,6 +611,9 @@ pub fn run<T: Real>(
                 ));
                 break;
             }
+        }
+        if stopped {
+            break;
         }
     }
     if let Some(b) = &bar {

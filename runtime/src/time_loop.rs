@@ -50,11 +50,18 @@ impl fmt::Display for BlowUp {
 
 impl std::error::Error for BlowUp {}
 
-/// The first non-finite value of any allocated slot (evolved slots first, where a
-/// blow-up starts), and which other slots are not finite.
+/// The first value of any allocated slot that is not finite or past
+/// [`DIVERGED`] (evolved slots first, where a blow-up starts), and which other
+/// slots are bad too.
 pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Result<(), BlowUp> {
     let mut found: Option<BlowUp> = None;
-    for (k, info) in model.info().slots.iter().enumerate() {
+    // Evolved slots and their velocities first (where a blow-up starts), inputs after.
+    let slots = model.info().slots;
+    let order = (0..slots.len())
+        .filter(|&k| slots[k].kind != crate::model::SlotKind::Input)
+        .chain((0..slots.len()).filter(|&k| slots[k].kind == crate::model::SlotKind::Input));
+    for k in order {
+        let info = &slots[k];
         if let Some(f) = model.slot(k)
             && let Some((i, j, v)) = f.first_beyond(DIVERGED)
         {

@@ -8,7 +8,8 @@
 //!   `4/dx^2 [sin^2(kx/2) cos^2(ky/2) + cos^2(kx/2) sin^2(ky/2)]` for `dx = dy`), so
 //!   leapfrog is stable for `dt <= dx / c_p`, `c_p = sqrt(lambda + 2 mu)`.
 //! - Phase-field diffusion with the nine-point Laplacian: its most negative
-//!   eigenvalue is `-16 / (3 dx^2)`, so forward Euler needs `dt <= 3 dx^2 / (8 D)`.
+//!   eigenvalue is `-16 / (3 dx^2)`, so forward Euler needs `dt <= 3 dx^2 / (8 D)`
+//!   (with the `five_point` switch: `-8 / dx^2`, `dt <= dx^2 / (4 D)`).
 //! - The reaction term `-V'(phi) - mu/2 g'(phi) (E - Ec)` has slope at most
 //!   `1/2 + 6 mu |E - Ec|` in phi (`V'' <= 1/2`, `|g''| <= 12`). Diffusion and
 //!   reaction act in the same forward-Euler update, so together they need
@@ -30,12 +31,30 @@ pub struct Limits {
 }
 
 /// The limits for these parameters and spacing, with `energy` the largest elastic
-/// energy density the run is expected to see.
-pub fn limits(lambda: f64, mu: f64, d: f64, ec: f64, dx: f64, dy: f64, energy: f64) -> Limits {
+/// energy density the run is expected to see; `five_point`: the phase field's
+/// Laplacian is the five-point one (most negative eigenvalue `-8 / dx^2`) rather
+/// than the nine-point one (`-16 / (3 dx^2)`).
+#[allow(clippy::too_many_arguments)]
+pub fn limits(
+    lambda: f64,
+    mu: f64,
+    d: f64,
+    ec: f64,
+    dx: f64,
+    dy: f64,
+    energy: f64,
+    five_point: bool,
+) -> Limits {
     let h = dx.min(dy);
     let cp = (lambda + 2.0 * mu).sqrt();
+    // |E - Ec| over the plate is at least Ec: somewhere the energy is zero (broken
+    // or unstrained material), so the bound never drops below the slope there.
     let slope = 0.5 + 6.0 * mu * (energy - ec).abs().max(ec);
-    let diffusive = 16.0 * d / (3.0 * h * h);
+    let diffusive = if five_point {
+        8.0 * d / (h * h)
+    } else {
+        16.0 * d / (3.0 * h * h)
+    };
     Limits {
         elastic: h / cp,
         diffusion: if d > 0.0 {
@@ -78,7 +97,12 @@ pub fn report(scene: &Scene, energy: f64) -> String {
     let g = &scene.spec.grid;
     let dt = *scene.spec.time.dt.get_ref();
     let (lambda, mu, d, ec) = moduli(scene);
-    let l = limits(lambda, mu, d, ec, g.dx, g.dy, energy);
+    let five_point = scene
+        .spec
+        .switches
+        .iter()
+        .any(|(k, on)| k.get_ref() == "five_point" && *on);
+    let l = limits(lambda, mu, d, ec, g.dx, g.dy, energy, five_point);
     let binding = l.elastic.min(l.diffusion).min(l.phase_field);
     format!(
         "dt = {dt}; limits: elastic waves {:.4}, phase-field diffusion {:.4}, diffusion with the reaction term at the largest intact energy density seen (E = {energy:.3}) {:.4}; dt is {:.0}% of the smallest",

@@ -28,7 +28,7 @@ use stagger_dsl::stencil::Program;
 /// Interior points per side of a patch.
 pub const PATCH: usize = 24;
 /// Power iterations per patch.
-const ITERATIONS: usize = 80;
+const ITERATIONS: usize = 300;
 
 /// The limit one update sets at one place.
 #[derive(Clone, Debug, PartialEq)]

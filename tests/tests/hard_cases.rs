@@ -215,6 +215,24 @@ fn derived_limits_agree_with_the_closed_forms() {
         relative(phi.eigenvalue, lambda) < 0.01,
         "{phi}: closed form lambda = {lambda}"
     );
+    // The same with the five-point Laplacian (`five_point`): -8 D / dx^2.
+    let c5 = Case::fracture(
+        plate(
+            "lambda = 2.0\nmu = 1.0\nD = 1.0",
+            "[switches]\nfive_point = true",
+        )
+        .replace("T_END", "1"),
+    );
+    let phi5 = c5
+        .limits()
+        .into_iter()
+        .find(|l| l.field == "phi" && l.place.contains("centre"))
+        .unwrap();
+    let lambda5 = -8.0 / 0.04 - 0.5 + 6.0 * (e - 1.0);
+    assert!(
+        relative(phi5.eigenvalue, lambda5) < 0.01,
+        "{phi5}: closed form lambda = {lambda5}"
+    );
 }
 
 #[test]

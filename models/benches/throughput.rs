@@ -38,11 +38,19 @@ fn setup<T: Real>(s: &Scene, build: Build<T>) -> Setup<T> {
     s
 }
 
-/// A state 2000 steps in: from rest, the fields ahead of the waves are denormal
-/// numbers, and arithmetic on those is many times slower than on the real state.
+/// A state 20 000 steps in (t = 40; `WARM=N` changes it): from rest, the fields
+/// ahead of the wave fronts are exponentially small, and where they fall below
+/// the smallest normal number arithmetic on them is many times slower. In f32
+/// that band is much wider than in f64: from a state 2000 steps in, f32 ran 0.82x
+/// f64 at 400 x 200; from 20 000 steps in, 1.40x (the waves have crossed the
+/// plate). The developed state is the one a run spends its time in.
 fn warm(s: &Scene) -> Vec<Option<stagger_runtime::Field<f64>>> {
     let mut m = setup::<f64>(s, fracture::build::<f64>);
-    for n in 0..2000 {
+    let warm: usize = std::env::var("WARM")
+        .ok()
+        .and_then(|w| w.parse().ok())
+        .unwrap_or(20_000);
+    for n in 0..warm {
         m.boundaries.apply(&mut *m.model);
         m.model.step(n as f64 * 0.002, 0.002);
     }

@@ -53,23 +53,8 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
 /// sees it (comments and doc strings skipped).
 fn check_nesting(text: &str) -> Result<(), Diagnostic> {
     let mut depth = 0usize;
-    let mut chars = text.char_indices();
-    while let Some((k, c)) = chars.next() {
+    for (k, c) in code_chars(text) {
         match c {
-            '#' => {
-                for (_, c) in chars.by_ref() {
-                    if c == '\n' {
-                        break;
-                    }
-                }
-            }
-            '"' => {
-                for (_, c) in chars.by_ref() {
-                    if c == '"' || c == '\n' {
-                        break;
-                    }
-                }
-            }
             '(' | '[' => {
                 depth += 1;
                 if depth > MAX_NESTING {
@@ -188,26 +173,32 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
 /// The grammar's punctuation: what a statement may lack where it stops parsing.
 const PUNCTUATION: &[&str] = &["=", ",", ":", "(", ")", "[", "]", "@", "^", "/", "d("];
 
+/// The characters of `text` outside comments (`#` to the end of the line) and
+/// doc strings (`"` to the next `"` or the end of the line), with their offsets.
+fn code_chars(text: &str) -> impl Iterator<Item = (usize, char)> + '_ {
+    let mut chars = text.char_indices();
+    std::iter::from_fn(move || {
+        loop {
+            let (k, c) = chars.next()?;
+            let end = match c {
+                '#' => |c: char| c == '\n',
+                '"' => |c: char| c == '"' || c == '\n',
+                _ => return Some((k, c)),
+            };
+            for (_, c) in chars.by_ref() {
+                if end(c) {
+                    break;
+                }
+            }
+        }
+    })
+}
+
 /// The innermost `(` of `text` left open (comments and doc strings skipped).
 fn unclosed_paren(text: &str) -> Option<usize> {
     let mut open = Vec::new();
-    let mut chars = text.char_indices();
-    while let Some((k, c)) = chars.next() {
+    for (k, c) in code_chars(text) {
         match c {
-            '#' => {
-                for (_, c) in chars.by_ref() {
-                    if c == '\n' {
-                        break;
-                    }
-                }
-            }
-            '"' => {
-                for (_, c) in chars.by_ref() {
-                    if c == '"' || c == '\n' {
-                        break;
-                    }
-                }
-            }
             '(' => open.push(k),
             ')' => {
                 open.pop();

@@ -53,13 +53,24 @@ pub fn write_png(
             });
         }
     }
+    write_pixels(path, w as u32, h as u32, png::ColorType::Grayscale, &pixels)
+}
+
+/// Encodes 8-bit `pixels` (rows top to bottom, `color` samples each) as a PNG.
+pub fn write_pixels(
+    path: &Path,
+    w: u32,
+    h: u32,
+    color: png::ColorType,
+    pixels: &[u8],
+) -> io::Result<()> {
     let file = io::BufWriter::new(std::fs::File::create(path)?);
-    let mut enc = png::Encoder::new(file, w as u32, h as u32);
-    enc.set_color(png::ColorType::Grayscale);
+    let mut enc = png::Encoder::new(file, w, h);
+    enc.set_color(color);
     enc.set_depth(png::BitDepth::Eight);
     let mut writer = enc.write_header().map_err(io::Error::other)?;
-    writer.write_image_data(&pixels).map_err(io::Error::other)?;
-    Ok(())
+    writer.write_image_data(pixels).map_err(io::Error::other)?;
+    writer.finish().map_err(io::Error::other)
 }
 
 /// Reads a 2-D little-endian `f64` array written by [`write_npy`].

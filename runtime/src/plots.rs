@@ -166,13 +166,7 @@ pub fn pareto_png(
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut enc = png::Encoder::new(file, w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(err)?;
-    writer.write_image_data(&buffer).map_err(err)?;
-    writer.finish().map_err(err)
+    crate::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }
 
 /// The colour of `v` on a viridis-like map from `lo` (dark violet) to `hi`
@@ -244,11 +238,5 @@ pub fn field_png(
         }
         root.present().map_err(err)?;
     }
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut enc = png::Encoder::new(file, w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(err)?;
-    writer.write_image_data(&buffer).map_err(err)?;
-    writer.finish().map_err(err)
+    crate::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }

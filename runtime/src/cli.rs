@@ -467,20 +467,9 @@ fn inspect(path: &std::path::Path, ir: bool, rust: bool, schedule: &str) -> i32 
             return 2;
         }
     };
-    let name = path.display().to_string();
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: cannot read model file {name}: {e}");
-            return 1;
-        }
-    };
-    let c = match stagger_dsl::compile(&name, &text, strategy) {
-        Ok(c) => c,
-        Err(d) => {
-            eprint!("{}", d.render());
-            return 1;
-        }
+    let (name, c) = match compile_model_file(path, strategy) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     if ir {
         println!("// stencil IR of {name}\n{}", c.program.print());
@@ -540,16 +529,8 @@ fn list_scenes(dir: &std::path::Path) -> i32 {
 /// `check` of a model file: parses, expands, places and schedules it (no Rust is
 /// generated or compiled) and prints every error or a one-line description.
 fn check_model_file(path: &std::path::Path) -> i32 {
-    let name = path.display().to_string();
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: cannot read model file {name}: {e}");
-            return 1;
-        }
-    };
-    match stagger_dsl::compile(&name, &text, stagger_dsl::schedule::Strategy::Fused) {
-        Ok(c) => {
+    match compile_model_file(path, stagger_dsl::schedule::Strategy::Fused) {
+        Ok((name, c)) => {
             let p = &c.program;
             println!(
                 "{name}: ok (model `{}`: {} fields, {} arrays, {} parameters, {} switches, {} updates)",
@@ -562,11 +543,26 @@ fn check_model_file(path: &std::path::Path) -> i32 {
             );
             0
         }
-        Err(d) => {
-            eprint!("{}", d.render());
-            1
-        }
+        Err(code) => code,
     }
+}
+
+/// Reads and compiles a model file; on failure prints why (every diagnostic,
+/// rendered) and gives the exit code.
+fn compile_model_file(
+    path: &std::path::Path,
+    strategy: stagger_dsl::schedule::Strategy,
+) -> Result<(String, stagger_dsl::Compiled), i32> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        eprintln!("error: cannot read model file {name}: {e}");
+        1
+    })?;
+    let compiled = stagger_dsl::compile(&name, &text, strategy).map_err(|d| {
+        eprint!("{}", d.render());
+        1
+    })?;
+    Ok((name, compiled))
 }
 
 /// Writes a suite's report from the runs in `out` and prints it; the exit code.

@@ -6,12 +6,13 @@
 //! speed that grows with the load and stays below the shear wave speed
 //! `c_s = sqrt(mu / rho) = 1`.
 
-use std::process::Command;
+mod common;
+
+use common::{run_ok, summary, tmp};
 
 /// Runs the strip at `delta` to t = 20; the final tip (x, y) and the crack speed.
 fn strip(delta: f64) -> (f64, f64, Option<f64>) {
-    let dir = std::env::temp_dir().join(format!("stagger-mode3-{delta}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp(&format!("mode3-{delta}"));
     let text = include_str!("../scenes/mode3_strip.toml")
         .replace("nx = 400", "nx = 200")
         .replace("ny = 100", "ny = 50")
@@ -20,20 +21,12 @@ fn strip(delta: f64) -> (f64, f64, Option<f64>) {
     let scene = dir.join("strip.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .args(["--t-end", "20", "--set", &format!("delta={delta}")])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    run_ok(
+        &scene,
+        &out,
+        &["--t-end", "20", "--set", &format!("delta={delta}")],
+    );
+    let summary = summary(&out);
     let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
     let last: Vec<f64> = tip
         .lines()

@@ -1,8 +1,10 @@
 //! A shortened chapter-3 scene run end to end through the `stagger` binary: the
 //! outputs exist, parse, and show a crack that advances.
 
+mod common;
+
+use common::{run_ok, stagger, summary, tmp};
 use std::path::PathBuf;
-use std::process::Command;
 
 fn short_scene(dir: &std::path::Path) -> PathBuf {
     let text = include_str!("../scenes/ch3_eta20.toml")
@@ -25,29 +27,12 @@ fn short_scene(dir: &std::path::Path) -> PathBuf {
     path
 }
 
-/// `stagger run SCENE --out OUT --quiet EXTRA...`, which must succeed.
-fn run_quietly(scene: &std::path::Path, out: &std::path::Path, extra: &[&str]) {
-    let status = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .args(extra)
-        .status()
-        .expect("the binary runs");
-    assert!(status.success(), "stagger run failed: {status}");
-}
-
 #[test]
 fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp("e2e");
     let scene = short_scene(&dir);
     let out = dir.join("out");
-    run_quietly(&scene, &out, &["--threads", "2"]);
+    run_ok(&scene, &out, &["--threads", "2"]);
 
     // tip.csv: a header, then t, x_tip, y_tip, branches per output interval (the
     // energy columns stay empty: this scene does not ask for them)
@@ -80,8 +65,7 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     );
 
     // summary.json has the promised keys, consistent with the run
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = summary(&out);
     for key in [
         "steps",
         "t_end",
@@ -123,18 +107,14 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
 /// `stagger check` on the chapter-3 scene with one edit: it must fail, and its
 /// message must contain every one of `needles`.
 fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-{file}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp(&format!("e2e-{file}"));
     let path = dir.join(file);
     std::fs::write(
         &path,
         include_str!("../scenes/ch3_eta20.toml").replace(from, to),
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args(["check", path.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = stagger(&["check", path.to_str().unwrap()]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(!out.status.success(), "{file} was accepted");
     let err = String::from_utf8_lossy(&out.stderr);
@@ -189,8 +169,7 @@ fn free_is_refused_for_a_field_without_a_stress() {
 /// energy-peak columns.
 #[test]
 fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-ch4-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp("e2e-ch4");
     let text = include_str!("../scenes/ch4_gamma350.toml")
         .replace("nx = 400", "nx = 120")
         .replace("ny = 201", "ny = 61")
@@ -216,9 +195,8 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
     let scene = dir.join("ch4_short.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
-    run_quietly(&scene, &out, &[]);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    run_ok(&scene, &out, &[]);
+    let summary = summary(&out);
     assert_eq!(summary["status"], "finished");
     // 10000 steps, one shift every 1000
     assert_eq!(summary["window_shifts"].as_u64(), Some(10));
@@ -250,11 +228,10 @@ fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
 
 #[test]
 fn set_reaches_any_scene_key() {
-    let dir = std::env::temp_dir().join(format!("stagger-e2e-set-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp("e2e-set");
     let scene = short_scene(&dir);
     let out = dir.join("out");
-    run_quietly(
+    run_ok(
         &scene,
         &out,
         &[
@@ -270,8 +247,7 @@ fn set_reaches_any_scene_key() {
             "eta=7",
         ],
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["precision"], "f32");
     assert_eq!(s["nx"], 120);
     assert_eq!(s["t_end"], 0.5);
@@ -291,10 +267,7 @@ fn every_shipped_scene_checks_clean() {
         if !name.ends_with(".toml") || name.ends_with(".suite.toml") {
             continue;
         }
-        let o = Command::new(env!("CARGO_BIN_EXE_stagger"))
-            .args(["check", p.to_str().unwrap()])
-            .output()
-            .unwrap();
+        let o = stagger(&["check", p.to_str().unwrap()]);
         assert!(
             o.status.success(),
             "{name}:\n{}",

@@ -4,11 +4,12 @@
 //! one and two threads give identical fields; the watchdog stops a run whose
 //! phase field leaves its band and writes the last good state.
 
+mod common;
+
+use common::{BIN, run_ok, stagger, tmp};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_stagger");
 
 /// The shortened chapter-3 scene of the end-to-end test, with every state array
 /// written at the end and a checkpoint every time unit (500 steps).
@@ -37,31 +38,8 @@ fn scene(dir: &Path, extra: &str) -> PathBuf {
     path
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stagger-rel-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stagger(args: &[&str]) -> std::process::Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
 fn run(scene: &Path, out: &Path, threads: &str) {
-    let o = stagger(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--threads",
-        threads,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_ok(scene, out, &["--threads", threads]);
 }
 
 /// The arrays and the tip record of a finished run, byte for byte.

@@ -5,6 +5,9 @@
 //! exactly. Without Python's `vtk` the test says so and passes, unless
 //! `STAGGER_REQUIRE_VTK` is set (as in CI), when it fails.
 
+mod common;
+
+use common::{run_ok, tmp};
 use std::process::Command;
 
 #[test]
@@ -21,8 +24,7 @@ fn vtk_files_read_back_equal_with_a_real_vtk_reader() {
         eprintln!("skipped: python3 cannot import vtk and numpy (pip install vtk numpy)");
         return;
     }
-    let dir = std::env::temp_dir().join(format!("stagger-vtk-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp("vtk");
     let text = include_str!("../scenes/ch3_eta20.toml")
         .replace("nx = 800", "nx = 40")
         .replace("ny = 400", "ny = 24")
@@ -33,17 +35,7 @@ fn vtk_files_read_back_equal_with_a_real_vtk_reader() {
     let scene = dir.join("vtk.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_stagger"))
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_ok(&scene, &out, &[]);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/vtk/check_vtk.py");
     let o = Command::new("python3")
         .arg(script)

@@ -1,0 +1,50 @@
+//! What the binary's integration tests share: a fresh folder, running `stagger`,
+//! and reading a run's summary.
+
+#![allow(dead_code)] // each test file uses its own part of this
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `stagger` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_stagger");
+
+/// An empty folder of its own under the system's temporary one.
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stagger-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `stagger ARGS...`, its exit status and output.
+pub fn stagger(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// `stagger run SCENE --out OUT --quiet EXTRA...`, which must succeed.
+pub fn run_ok(scene: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = stagger(&args);
+    assert!(
+        o.status.success(),
+        "stagger {args:?} failed ({}):\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// A run's `summary.json`.
+pub fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}

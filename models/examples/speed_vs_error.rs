@@ -230,23 +230,10 @@ fn outcome(
     }
 }
 
+/// The row length and the values of a snapshot, if the run wrote it.
 fn read_npy(path: &Path) -> Option<(usize, Vec<f64>)> {
-    let b = std::fs::read(path).ok()?;
-    let header = u16::from_le_bytes([b[8], b[9]]) as usize;
-    let text = String::from_utf8_lossy(&b[10..10 + header]).into_owned();
-    let shape = &text[text.find("'shape': (")? + 10..];
-    let cols: usize = shape
-        .split(',')
-        .nth(1)?
-        .trim()
-        .trim_end_matches(')')
-        .parse()
-        .ok()?;
-    let v = b[10 + header..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    Some((cols, v))
+    let a = stagger_runtime::output::read_npy(path).ok()?;
+    Some((a.ncols(), a.iter().copied().collect()))
 }
 
 /// `fine` (cols, values) averaged over `k x k` blocks.

@@ -14,6 +14,7 @@
 use stagger_runtime::checkpoint::Provenance;
 use stagger_runtime::cli::stability_gate;
 use stagger_runtime::limits::{self, Limit};
+use stagger_runtime::output::read_npy;
 use stagger_runtime::runner::{RunOptions, Summary, run};
 use stagger_runtime::scene::{Scene, Setup};
 use stagger_runtime::{Model, ModelInfo};
@@ -45,18 +46,11 @@ impl Case {
             .map(|e| e.unwrap().path())
             .find(|p| p.to_string_lossy().ends_with(".npy"))
             .expect("a snapshot");
-        let (nx, phi) = read_npy(&npy);
+        let phi = read_npy(&npy).unwrap();
         std::fs::remove_dir_all(&dir).ok();
         let n = phi.len() as f64;
-        phi.iter()
-            .enumerate()
-            .map(|(k, v)| {
-                v * if (k % nx + k / nx) % 2 == 0 {
-                    1.0
-                } else {
-                    -1.0
-                }
-            })
+        phi.indexed_iter()
+            .map(|((j, i), v)| v * if (i + j) % 2 == 0 { 1.0 } else { -1.0 })
             .sum::<f64>()
             .abs()
             / n
@@ -434,32 +428,10 @@ fn a_phase_field_started_outside_0_1_is_pulled_back_or_caught() {
     let (s, dir) = run.unwrap();
     let s = s.unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.status, "finished");
-    let (_, phi) = read_npy(&dir.join("phi_t10.npy"));
+    let phi = read_npy(&dir.join("phi_t10.npy")).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     let (lo, hi) = phi
         .iter()
         .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
     assert!(lo > -0.05 && hi < 1.05, "phi in [{lo}, {hi}] at t = 10");
-}
-
-/// The row length and values of a little-endian f64 `.npy` file (format 1.0,
-/// two dimensions, as the runner writes).
-fn read_npy(path: &std::path::Path) -> (usize, Vec<f64>) {
-    let b = std::fs::read(path).unwrap();
-    let header = u16::from_le_bytes([b[8], b[9]]) as usize;
-    let text = String::from_utf8_lossy(&b[10..10 + header]);
-    let shape = &text[text.find("'shape': (").unwrap() + 10..];
-    let cols: usize = shape
-        .split(',')
-        .nth(1)
-        .unwrap()
-        .trim()
-        .trim_end_matches(')')
-        .parse()
-        .unwrap();
-    let values = b[10 + header..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    (cols, values)
 }

@@ -23,7 +23,7 @@ pub const MAX_SWITCHES: usize = 6;
 /// Builtin names a model cannot redefine.
 const BUILTIN_FUNCTIONS: &[&str] = &[
     "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "dot", "pow", "tanh",
-    "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "d",
+    "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "vec", "d",
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -1041,7 +1041,7 @@ impl<'a> Expander<'a> {
             self.fn_decls[k].params.len()
         } else {
             match name.name.as_str() {
-                "dot" | "pow" | "min" | "max" => 2,
+                "dot" | "pow" | "min" | "max" | "vec" => 2,
                 "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg"
                 | "tanh" | "exp" | "log" | "sqrt" | "abs" | "sin" | "cos" => 1,
                 _ => {
@@ -1189,6 +1189,15 @@ impl<'a> Expander<'a> {
                 self.expect_rank(v, &[Rank::SymTensor], &args[0], "tr")?;
                 let arena = &mut self.module.arena;
                 Ok(Value::scalar(arena.add(v.comps[0], v.comps[2])))
+            }
+            "vec" => {
+                // vec(a, b): the vector with components a (x) and b (y).
+                self.expect_rank(&values[0], &[Rank::Scalar], &args[0], "vec")?;
+                self.expect_rank(&values[1], &[Rank::Scalar], &args[1], "vec")?;
+                Ok(Value {
+                    rank: Rank::Vector,
+                    comps: vec![values[0].comps[0], values[1].comps[0]],
+                })
             }
             "dot" => {
                 self.expect_rank(&values[0], &[Rank::Vector], &args[0], "dot")?;

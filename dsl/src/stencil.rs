@@ -254,7 +254,20 @@ impl Program {
 
     /// Which slots the step reads or writes when the switches take these values.
     pub fn used_slots(&self, switches: &[bool]) -> Vec<bool> {
+        self.live(switches).0
+    }
+
+    /// Which intermediates the step needs when the switches take these values: an
+    /// intermediate read only under a switch that is off is computed for nothing.
+    pub fn used_intermediates(&self, switches: &[bool]) -> Vec<bool> {
+        self.live(switches).1
+    }
+
+    /// The slots and the intermediates the step reaches with these switches (every
+    /// `if` decided by them).
+    fn live(&self, switches: &[bool]) -> (Vec<bool>, Vec<bool>) {
         let mut used = vec![false; self.slots.len()];
+        let mut inters = vec![false; self.intermediates.len()];
         let mut seen = std::collections::HashSet::new();
         let mut stack: Vec<StId> = Vec::new();
         for u in &self.updates {
@@ -276,12 +289,13 @@ impl Program {
                 Node::Select(c, a, b) => stack.push(if c.holds(switches) { *a } else { *b }),
                 Node::Leaf(Access::Read { slot, .. }) => used[*slot as usize] = true,
                 Node::Leaf(Access::Inter { id: k, .. }) => {
+                    inters[*k as usize] = true;
                     stack.push(self.intermediates[*k as usize].value)
                 }
                 other => stack.extend(other.children()),
             }
         }
-        used
+        (used, inters)
     }
 
     /// Field reads of `root` through intermediates, with the switches deciding

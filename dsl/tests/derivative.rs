@@ -63,13 +63,20 @@ fn stress_is_the_derivative_of_the_elastic_energy() {
     };
     let h = 1e-4;
     let mut checked = 0;
-    for switches in [[false, false], [true, false]] {
+    // Switches in declaration order: thermal, damping, bounded, five_point,
+    // shear_as_printed.
+    for switches in [
+        [false, false, false, false, false],
+        [true, false, false, false, false],
+        [true, false, false, false, true],
+    ] {
         for _ in 0..20 {
             let mut env = HashMap::new();
             env.insert("eps.xx".to_string(), rand());
             env.insert("eps.xy".to_string(), rand());
             env.insert("eps.yy".to_string(), rand());
             env.insert("dT".to_string(), rand());
+            env.insert("duy_dx".to_string(), rand());
             for (k, comp) in ["eps.xx", "eps.xy", "eps.yy"].iter().enumerate() {
                 let mut plus = env.clone();
                 let mut minus = env.clone();
@@ -89,7 +96,7 @@ fn stress_is_the_derivative_of_the_elastic_energy() {
             }
         }
     }
-    assert_eq!(checked, 120);
+    assert_eq!(checked, 180);
 }
 
 #[test]
@@ -119,11 +126,24 @@ fn stress_matches_the_documents_constitutive_law() {
             &m,
             m.let_comps[sigma[c] as usize].value,
             &env,
-            &[true, false],
+            &[true, false, false, false, false],
         )
     };
     let tr = exx + eyy;
     assert!((s(0) - (lambda * tr + 2.0 * mu * exx - k * alpha * dt)).abs() < 1e-14);
     assert!((s(1) - 2.0 * mu * exy).abs() < 1e-14);
     assert!((s(2) - (lambda * tr + 2.0 * mu * eyy - k * alpha * dt)).abs() < 1e-14);
+
+    // As printed (eq. 2.2.6 without the bracket): sigma_xy = 2 mu eps_xy with
+    // eps_xy = (ux_up - ux_down)/(2 dy) + (uy_right - uy_left)/dx, that is the
+    // bracketed eps_xy plus half of duy/dx.
+    let duy_dx = 0.4;
+    env.insert("duy_dx".to_string(), duy_dx);
+    let printed = eval(
+        &m,
+        m.let_comps[sigma[1] as usize].value,
+        &env,
+        &[true, false, false, false, true],
+    );
+    assert!((printed - 2.0 * mu * (exy + duy_dx / 2.0)).abs() < 1e-14);
 }

@@ -64,7 +64,7 @@ fn every_builtin_function_is_highlighted() {
         );
     }
     for op in [
-        "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg",
+        "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "vec",
     ] {
         assert!(
             names.contains(&op.to_string()),

@@ -48,7 +48,7 @@ pub struct HandFracture {
     grid: Grid,
     /// Parameter values; change them between steps.
     pub p: Params,
-    switches: [bool; 4],
+    switches: [bool; 5],
     h: usize,
     /// ux uy vx vy phi dT f, as the generated model orders its slots.
     fields: Vec<Field<f64>>,
@@ -56,6 +56,8 @@ pub struct HandFracture {
     // pass-1 results, on cells -1..nx by -1..ny (full arrays with the halo)
     sxx: Array2<f64>,
     sxy: Array2<f64>,
+    /// sigma_yx: equal to sigma_xy unless eq. 2.2.6 is read as printed
+    syx: Array2<f64>,
     syy: Array2<f64>,
     gg: Array2<f64>,
     eel: Array2<f64>,
@@ -120,17 +122,27 @@ impl HandFracture {
                 phi_heal: d[7].default,
                 gamma: d[8].default,
             },
-            switches: [thermal, damping, bounded, false],
+            switches: [thermal, damping, bounded, false, false],
             h,
             fields,
             next,
             sxx: Array2::zeros(shape),
             sxy: Array2::zeros(shape),
+            syx: Array2::zeros(shape),
             syy: Array2::zeros(shape),
             gg: Array2::zeros(shape),
             eel: Array2::zeros(shape),
             free: [false; 4],
         }
+    }
+
+    /// Reads eq. 2.2.6 as printed (the `shear_as_printed` switch of the model file):
+    /// `eps_xy = (ux_up - ux_down)/dy * 0.5 + (uy_right - uy_left)/dx` and
+    /// `eps_yx = (uy_right - uy_left)/dx * 0.5 + (ux_up - ux_down)/dy`, each with its
+    /// own stress (eq. 2.2.7), `eps_xy` in the energy (eq. 2.1.8).
+    pub fn shear_as_printed(mut self, on: bool) -> Self {
+        self.switches[4] = on;
+        self
     }
 
     /// Pass 1: strains, stresses, g and energy on every cell with a full set of
@@ -140,6 +152,7 @@ impl HandFracture {
         let k = lambda + mu;
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let thermal = self.switches[0];
+        let printed = self.switches[4];
         let w = self.grid.nx + 2 * self.h;
         let rows = self.grid.ny + 2 * self.h;
         let ux = self.fields[UX].array();
@@ -149,21 +162,23 @@ impl HandFracture {
         let out = (
             &mut self.sxx,
             &mut self.sxy,
+            &mut self.syx,
             &mut self.syy,
             &mut self.gg,
             &mut self.eel,
         );
-        let (sxx, sxy, syy, gg, eel) = out;
+        let (sxx, sxy, syx, syy, gg, eel) = out;
         let slices = sxx
             .as_slice_mut()
             .unwrap()
             .par_chunks_mut(w)
             .zip(sxy.as_slice_mut().unwrap().par_chunks_mut(w))
+            .zip(syx.as_slice_mut().unwrap().par_chunks_mut(w))
             .zip(syy.as_slice_mut().unwrap().par_chunks_mut(w))
             .zip(gg.as_slice_mut().unwrap().par_chunks_mut(w))
             .zip(eel.as_slice_mut().unwrap().par_chunks_mut(w))
             .enumerate();
-        slices.for_each(|(r, ((((sxx, sxy), syy), gg), eel))| {
+        slices.for_each(|(r, (((((sxx, sxy), syx), syy), gg), eel))| {
             if r + 1 >= rows {
                 return;
             }
@@ -180,7 +195,15 @@ impl HandFracture {
                 // eq 2.2.6
                 let exx = (ux_right - ux_left) / dx;
                 let eyy = (uy_up - uy_down) / dy;
-                let exy = 0.5 * ((ux_up - ux_down) / dy + (uy_right - uy_left) / dx);
+                let (exy, eyx) = if printed {
+                    (
+                        0.5 * (ux_up - ux_down) / dy + (uy_right - uy_left) / dx,
+                        0.5 * (uy_right - uy_left) / dx + (ux_up - ux_down) / dy,
+                    )
+                } else {
+                    let e = 0.5 * ((ux_up - ux_down) / dy + (uy_right - uy_left) / dx);
+                    (e, e)
+                };
                 // eq 2.2.7 (K alpha dT only with the thermal load)
                 let th = if thermal {
                     k * alpha * dtemp[[r, c]]
@@ -191,6 +214,7 @@ impl HandFracture {
                 sxx[c] = lambda * tr + 2.0 * mu * exx - th;
                 syy[c] = lambda * tr + 2.0 * mu * eyy - th;
                 sxy[c] = 2.0 * mu * exy;
+                syx[c] = 2.0 * mu * eyx;
                 // eq 2.1.4
                 let p = phi[[r, c]];
                 gg[c] = 4.0 * p * p * p - 3.0 * p * p * p * p;
@@ -213,6 +237,7 @@ impl HandFracture {
                 if outside {
                     self.sxx[[r, c]] = 0.0;
                     self.sxy[[r, c]] = 0.0;
+                    self.syx[[r, c]] = 0.0;
                     self.syy[[r, c]] = 0.0;
                 }
             }
@@ -229,7 +254,8 @@ impl HandFracture {
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let w = nx + 2 * h;
         let held = t < p.t_hold;
-        let (sxx, sxy, syy, gg, eel) = (&self.sxx, &self.sxy, &self.syy, &self.gg, &self.eel);
+        let (sxx, sxy, syx, syy) = (&self.sxx, &self.sxy, &self.syx, &self.syy);
+        let (gg, eel) = (&self.gg, &self.eel);
         let f = &self.fields;
         let (ux, uy, vx, vy, phi, fd) = (
             f[UX].array(),
@@ -261,8 +287,8 @@ impl HandFracture {
                 let g_down = 0.5 * (gg[[r - 1, c]] + gg[[r - 1, c - 1]]);
                 let sxx_right = 0.5 * (sxx[[r, c]] + sxx[[r - 1, c]]);
                 let sxx_left = 0.5 * (sxx[[r, c - 1]] + sxx[[r - 1, c - 1]]);
-                let syx_right = 0.5 * (sxy[[r, c]] + sxy[[r - 1, c]]);
-                let syx_left = 0.5 * (sxy[[r, c - 1]] + sxy[[r - 1, c - 1]]);
+                let syx_right = 0.5 * (syx[[r, c]] + syx[[r - 1, c]]);
+                let syx_left = 0.5 * (syx[[r, c - 1]] + syx[[r - 1, c - 1]]);
                 let syy_up = 0.5 * (syy[[r, c]] + syy[[r, c - 1]]);
                 let syy_down = 0.5 * (syy[[r - 1, c]] + syy[[r - 1, c - 1]]);
                 let sxy_up = 0.5 * (sxy[[r, c]] + sxy[[r, c - 1]]);
@@ -387,6 +413,7 @@ impl Model<f64> for HandFracture {
         let f = &self.fields;
         let (ux, uy, dtemp) = (f[UX].array(), f[UY].array(), f[DT].array());
         let thermal = self.switches[0];
+        let printed = self.switches[4];
         // Of the interior cells, only the last column or row can lie beyond a free
         // side (the material ends at vertex line n - 1).
         let [_, right, _, top] = self.free;
@@ -400,19 +427,25 @@ impl Model<f64> for HandFracture {
             let eyy = (0.5 * (uy[[r + 1, c]] + uy[[r + 1, c + 1]])
                 - 0.5 * (uy[[r, c]] + uy[[r, c + 1]]))
                 / dy;
-            let exy = 0.5
-                * ((0.5 * (ux[[r + 1, c]] + ux[[r + 1, c + 1]])
-                    - 0.5 * (ux[[r, c]] + ux[[r, c + 1]]))
-                    / dy
-                    + (0.5 * (uy[[r, c + 1]] + uy[[r + 1, c + 1]])
-                        - 0.5 * (uy[[r, c]] + uy[[r + 1, c]]))
-                        / dx);
+            let a = (0.5 * (ux[[r + 1, c]] + ux[[r + 1, c + 1]])
+                - 0.5 * (ux[[r, c]] + ux[[r, c + 1]]))
+                / dy;
+            let b = (0.5 * (uy[[r, c + 1]] + uy[[r + 1, c + 1]])
+                - 0.5 * (uy[[r, c]] + uy[[r + 1, c]]))
+                / dx;
+            let exy_bracketed = 0.5 * (a + b);
+            let exy = if printed { 0.5 * a + b } else { exy_bracketed };
             let theta = if thermal { alpha * dtemp[[r, c]] } else { 0.0 };
             let tr = exx + eyy;
             match name {
                 "K" => k,
                 "eps.xx" => exx,
-                "eps.xy" => exy,
+                "eps.xy" => exy_bracketed,
+                "eps_xy" => exy,
+                "dux_dy" => (ux[[r + 1, c]] - ux[[r, c]]) / dy,
+                "duy_dx" => (uy[[r, c + 1]] - uy[[r, c]]) / dx,
+                // sigma_yx - sigma_xy as printed: 2 mu ((a/2 + b) - ... ) = mu (a - b)
+                "shear_gap" => mu * (a - b),
                 "eps.yy" => eyy,
                 "theta" => theta,
                 "E_el" => {
@@ -432,8 +465,9 @@ impl Model<f64> for HandFracture {
     }
 }
 
-/// Builds the hand-written model for the switch values (thermal, damping, bounded).
+/// Builds the hand-written model for the switch values (thermal, damping, bounded,
+/// five_point (ignored: always nine-point), shear_as_printed).
 pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
     let s = |k: usize| switches.get(k).copied().unwrap_or(false);
-    Box::new(HandFracture::new(grid, s(0), s(1), s(2)))
+    Box::new(HandFracture::new(grid, s(0), s(1), s(2)).shear_as_printed(s(4)))
 }

@@ -13,7 +13,7 @@ pub struct NaiveFracture {
     grid: Grid,
     /// Parameters in the order of `fracture.pf`.
     params: Vec<f64>,
-    switches: [bool; 4],
+    switches: [bool; 5],
     /// ux uy vx vy phi dT f, as the generated model orders its slots (dT and f
     /// unallocated: chapter 3 has neither).
     fields: Vec<Field<f64>>,
@@ -41,7 +41,7 @@ impl NaiveFracture {
                 .iter()
                 .map(|p| p.default)
                 .collect(),
-            switches: [false, false, bounded, false],
+            switches: [false, false, bounded, false, false],
             fields,
         }
     }
@@ -186,8 +186,8 @@ impl Model<f64> for NaiveFracture {
 /// Builds the naive model; only the chapter-3 switches (thermal and damping off).
 pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
     assert!(
-        !switches.first().copied().unwrap_or(false) && !switches.get(1).copied().unwrap_or(false),
-        "the naive kernel covers chapter 3 only (no thermal load, no damping)"
+        [0, 1, 4].iter().all(|&k| !switches.get(k).copied().unwrap_or(false)),
+        "the naive kernel covers chapter 3 only (no thermal load, no damping, eq. 2.2.6 bracketed)"
     );
     Box::new(NaiveFracture::new(
         grid,

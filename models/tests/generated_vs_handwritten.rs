@@ -33,8 +33,10 @@ fn relative_difference(
 
 /// The chapter-3 scene on a 200 x 100 grid, with the load raised so that the short
 /// initial crack runs within the test.
-fn reduced() -> Scene {
+fn reduced(shear_as_printed: bool) -> Scene {
+    let switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
     let text = SCENE
+        .replace("bounded = true", &switch)
         .replace("nx = 800", "nx = 200")
         .replace("ny = 400", "ny = 100")
         .replace("eta = 20", "eta = 9")
@@ -51,7 +53,18 @@ fn both(scene: &Scene) -> (Setup<f64>, Setup<f64>) {
 
 #[test]
 fn generated_kernel_matches_the_hand_written_one() {
-    let scene = reduced();
+    ch3_comparison(false);
+}
+
+/// Eq. 2.2.6 read as printed: the model file adds the gap between sigma_yx and
+/// sigma_xy to the bracketed stress; the hand-written kernel keeps two stresses.
+#[test]
+fn generated_kernel_matches_the_hand_written_one_with_the_shear_as_printed() {
+    ch3_comparison(true);
+}
+
+fn ch3_comparison(shear_as_printed: bool) {
+    let scene = reduced(shear_as_printed);
     let (mut generated, mut hand) = both(&scene);
     let dt = *scene.spec.time.dt.get_ref();
     let steps = 4000;
@@ -157,7 +170,7 @@ fn thermal_comparison(free: bool) {
     }
     let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let (mut generated, mut hand) = both(&scene);
-    assert_eq!(generated.switches, vec![true, true, true, false]);
+    assert_eq!(generated.switches, vec![true, true, true, false, false]);
     assert_eq!(generated.model.free_sides(0).any(), free);
     assert_eq!(hand.model.free_sides(0).any(), free);
     let dt = *scene.spec.time.dt.get_ref();
@@ -185,7 +198,7 @@ fn thermal_comparison(free: bool) {
 /// tolerance and reasoning as above.
 #[test]
 fn naive_ndarray_kernel_matches_the_hand_written_one() {
-    let scene = reduced();
+    let scene = reduced(false);
     let hand = scene.setup::<f64>(&fracture::INFO, handwritten::build);
     let naive = scene.setup::<f64>(&fracture::INFO, stagger_models::naive::build);
     let (mut hand, mut naive) = (hand.unwrap(), naive.unwrap());

@@ -79,8 +79,17 @@ fn fracture_ranges(name: &str) -> (f64, f64) {
 
 #[test]
 fn fracture_matches_interpreter_bitwise_for_every_switch_setting() {
-    for bits in 0..8 {
-        let switches = [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0];
+    // thermal, damping, bounded in every combination with the other two off, and
+    // five_point and shear_as_printed (its stages are skipped when it is off) on
+    // with a few of them.
+    let mut settings: Vec<[bool; 5]> = (0..8u64)
+        .map(|bits| [bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, false, false])
+        .collect();
+    settings.push([false, false, true, false, true]);
+    settings.push([true, true, true, false, true]);
+    settings.push([true, true, true, true, true]);
+    for (bits, switches) in settings.into_iter().enumerate() {
+        let bits = bits as u64;
         for recompute in [false, true] {
             let grid = Grid::new(18, 16, 0.2, 0.2);
             let mut m = build_fracture(recompute, grid, &switches);

@@ -8,6 +8,7 @@
 
 use super::Generics;
 use super::emit::{Context, Emitter, Invariants, RowSlice, Source};
+use super::liveness::Liveness;
 use super::names::{ModelNames, ident};
 use crate::module::Integrator;
 use crate::schedule::Schedule;
@@ -252,8 +253,10 @@ pub fn stage_row(
     s: usize,
     g: &Generics,
     inv: &mut Invariants,
+    live: &Liveness,
 ) -> RowFn {
     let stage = &sched.stages[s];
+    let stage_mask = live.mask(&stage.members);
     let mut em = Emitter::new(prog, sched, names, Context::Stage(s), inv);
     for &m in &stage.members {
         em.count(prog.intermediates[m as usize].value, 0, 0);
@@ -270,7 +273,12 @@ pub fn stage_row(
         em.locals.insert(m, n.clone());
         let out = names.rings[m as usize].clone();
         em.namer.reserve(&out);
-        writes.push(quote! { *#out.get_unchecked_mut(i) = #n; });
+        // A member some switch setting of the stage does not need is not stored there.
+        let mask = live.mask(&[m]);
+        match live.condition(mask, names).filter(|_| mask != stage_mask) {
+            Some(c) => writes.push(quote! { if #c { *#out.get_unchecked_mut(i) = #n; } }),
+            None => writes.push(quote! { *#out.get_unchecked_mut(i) = #n; }),
+        }
         outputs.push((out, Output::Ring(m)));
         described.push(format!("`{}` @ {}", inter.name, inter.location.keyword()));
     }
@@ -397,6 +405,7 @@ pub fn sweep_band(
     g: &Generics,
     stages: &[RowFn],
     update: &RowFn,
+    live: &Liveness,
 ) -> TokenStream {
     let decl = &g.decl;
     let args_g = &g.args;
@@ -423,11 +432,16 @@ pub fn sweep_band(
             stage.window.rows.0, stage.window.rows.1
         );
         let masks = traction_masks(prog, names, &stage.members, &r);
+        // Only the switch settings that read the stage run it.
+        let first = match live.condition(live.mask(&stage.members), names) {
+            Some(c) => quote! { #c && #r >= #first },
+            None => quote! { #r >= #first },
+        };
         stage_calls.push(quote! {
             #[doc = #doc]
             {
                 let #r = #lead;
-                if #r >= #first {
+                if #first {
                     #name #args_g(#i0, nx + #i1, inv, #(#args),*);
                     #(#masks)*
                 }

@@ -11,6 +11,7 @@
 
 mod emit;
 mod kernel;
+mod liveness;
 pub mod names;
 
 use crate::expr::Node;
@@ -71,8 +72,9 @@ pub fn generate(
     let names = ModelNames::new(prog);
     let g = generics(&names);
     let mut inv = Invariants::default();
+    let live = liveness::Liveness::new(prog);
     let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
-        .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv))
+        .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
         .collect();
     let update = kernel::update_row(prog, sched, &names, &g, &mut inv);
     let derived_list: Vec<usize> = prog
@@ -101,7 +103,7 @@ pub fn generate(
             holds.push((ui, times));
         }
     }
-    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update);
+    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update, &live);
     let invariants = invariants_tokens(prog, &names, &g, &mut inv, &holds);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.name));

@@ -252,6 +252,11 @@ fn set_reaches_any_scene_key() {
     assert_eq!(s["nx"], 120);
     assert_eq!(s["t_end"], 0.5);
     assert!(out.join("phi_t0.5.png").exists());
+    // The edited scene is kept in the run's own folder (two runs of one scene with
+    // different edits must not share it).
+    let stem = scene.file_stem().unwrap().to_string_lossy().into_owned();
+    let edited = std::fs::read_to_string(out.join(format!("{stem}.edited.toml"))).unwrap();
+    assert!(edited.contains("nx = 120"), "{edited}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -185,7 +185,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             };
             let scene = scene.expect("clap requires a scene without --resume");
             if !edits.is_empty() {
-                return match edit_scene(&scene, &edits) {
+                return match edit_scene(&scene, &edits, out.as_deref()) {
                     Ok(edited) => run_scene(models, &edited, out, t_end, !quiet, force, &set),
                     Err(e) => {
                         eprintln!("error: {e}");
@@ -614,10 +614,15 @@ fn is_scene_key(set: &str) -> bool {
 
 /// Applies `--set` edits of scene keys (`time.dt=0.001`, `grid.nx=400`,
 /// `output.snapshots=[10, 20]`, `initial.u.y="0"`; a value that is not TOML is
-/// taken as a string) to the scene file, and writes the edited scene beside the
-/// run as `out/<stem>.edited.toml`: that file is what runs (its outputs go to
-/// `out/<stem>.edited` unless `--out` says otherwise) and what checkpoints store.
-fn edit_scene(path: &std::path::Path, edits: &[String]) -> Result<PathBuf, String> {
+/// taken as a string) to the scene file, and writes the edited scene as
+/// `<stem>.edited.toml` into the run's folder (`--out`; without it `out/`, and the
+/// outputs go to `out/<stem>.edited`): that file is what runs and what checkpoints
+/// store. Two runs of one scene with different edits never share the file.
+fn edit_scene(
+    path: &std::path::Path,
+    edits: &[String],
+    out: Option<&std::path::Path>,
+) -> Result<PathBuf, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read scene {}: {e}", path.display()))?;
     let mut doc: toml::Table =
@@ -658,8 +663,9 @@ fn edit_scene(path: &std::path::Path, edits: &[String]) -> Result<PathBuf, Strin
     let stem = path
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-    std::fs::create_dir_all("out").map_err(|e| format!("cannot create out/: {e}"))?;
-    let edited = PathBuf::from("out").join(format!("{stem}.edited.toml"));
+    let dir = out.unwrap_or(std::path::Path::new("out"));
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let edited = dir.join(format!("{stem}.edited.toml"));
     let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
     std::fs::write(
         &edited,

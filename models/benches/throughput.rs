@@ -45,12 +45,17 @@ fn setup<T: Real>(s: &Scene, build: Build<T>) -> Setup<T> {
 /// f64 at 400 x 200; from 20 000 steps in, 1.40x (the waves have crossed the
 /// plate). The developed state is the one a run spends its time in.
 fn warm(s: &Scene) -> Vec<Option<stagger_runtime::Field<f64>>> {
-    let mut m = setup::<f64>(s, fracture::build::<f64>);
     let warm: usize = std::env::var("WARM")
         .ok()
         .and_then(|w| w.parse().ok())
         .unwrap_or(20_000);
-    for n in 0..warm {
+    state_after(s, warm)
+}
+
+/// The state `steps` steps from the scene's start.
+fn state_after(s: &Scene, steps: usize) -> Vec<Option<stagger_runtime::Field<f64>>> {
+    let mut m = setup::<f64>(s, fracture::build::<f64>);
+    for n in 0..steps {
         m.boundaries.apply(&mut *m.model);
         m.model.step(n as f64 * 0.002, 0.002);
     }
@@ -146,7 +151,7 @@ fn main() {
                         cells,
                     })
                 };
-                let mut run64 = |kernel: &'static str, build: Build<f64>, reps: usize| {
+                let run64 = |kernel: &'static str, build: Build<f64>, reps: usize| {
                     if wanted(kernel) {
                         let mut m = setup::<f64>(&s, build);
                         load(&mut *m.model, &state);
@@ -210,6 +215,48 @@ fn main() {
         }
     }
     print_table(&rows, &roof);
+    if wanted("subnormal") || filter.is_empty() {
+        subnormals();
+    }
+}
+
+/// The fused kernel from a state 2000 steps in, where the fields ahead of the
+/// wave fronts pass through the subnormal range, with IEEE arithmetic and with
+/// subnormals flushed to zero (what `stagger run` does; stagger_runtime::subnormal).
+fn subnormals() {
+    let s = scene(800, 400);
+    let state = state_after(&s, 2000);
+    let mut times = Vec::new();
+    for flush in [false, true] {
+        let mut pool = rayon::ThreadPoolBuilder::new().num_threads(1);
+        if flush {
+            pool = pool.start_handler(|_| {
+                stagger_runtime::subnormal::flush_to_zero();
+            });
+        }
+        let pool = pool.build().unwrap();
+        pool.install(|| {
+            let mut m = setup::<f64>(&s, fracture::build::<f64>);
+            load(&mut *m.model, &state);
+            let f64_time = time_steps(&mut m, 40);
+            let mut m = setup::<f32>(&s, fracture::build::<f32>);
+            load(&mut *m.model, &state);
+            times.push((flush, f64_time, time_steps(&mut m, 40)));
+        });
+    }
+    println!();
+    println!("800x400, 1 thread, generated fused, from a state 2000 steps in (wave fronts still crossing):");
+    println!();
+    println!("| subnormals | f64 ms per step | f32 ms per step | f32 / f64 |");
+    println!("|---|---|---|---|");
+    for (flush, a, b) in &times {
+        let what = if *flush { "flushed to zero" } else { "IEEE (kept)" };
+        println!("| {what} | {:.3} | {:.3} | {:.2}x |", a * 1e3, b * 1e3, a / b);
+    }
+    if let [(_, a0, b0), (_, a1, b1)] = times[..] {
+        println!();
+        println!("flushing speeds the step up {:.2}x (f64) and {:.2}x (f32)", a0 / a1, b0 / b1);
+    }
 }
 
 /// The interpreter on the same state, one step (it is sequential and slow).

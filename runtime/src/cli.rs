@@ -35,6 +35,10 @@ pub struct ModelEntry {
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Keeps IEEE subnormal arithmetic (slow on x86) instead of flushing values
+    /// below 2.2e-308 (f64) or 1.2e-38 (f32) to zero on the stepping threads.
+    #[arg(long, global = true)]
+    keep_subnormals: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -146,6 +150,7 @@ enum Command {
 /// given. Returns the process exit code.
 pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
     let cli = Cli::parse();
+    let flush = !cli.keep_subnormals;
     let command = cli.command.unwrap_or(Command::Run {
         scene: Some(default_scene.to_path_buf()),
         resume: None,
@@ -167,12 +172,8 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             force,
             set,
         } => {
-            if let Some(n) = threads
-                && let Err(e) = rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build_global()
-            {
-                eprintln!("error: cannot start {n} threads: {e}");
+            if let Err(e) = start_threads(threads, flush) {
+                eprintln!("error: {e}");
                 return 2;
             }
             if let Some(dir) = resume {
@@ -203,7 +204,15 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             reuse,
             t_end,
         } => {
-            let Ok(sets) = parse_sets(&set) else { return 2 };
+            if let Err(e) = start_threads(None, flush) {
+                eprintln!("error: {e}");
+                return 2;
+            }
+            // Scene keys (`switches.shear_as_printed=true`) edit every case's scene,
+            // as `run --set` does; the others set parameters.
+            let (edits, plain): (Vec<String>, Vec<String>) =
+                set.into_iter().partition(|s| is_scene_key(s));
+            let Ok(sets) = parse_sets(&plain) else { return 2 };
             let s = match crate::suite::Suite::load(&suite) {
                 Ok(s) => s,
                 Err(e) => {
@@ -220,15 +229,17 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     eprintln!("{}: reusing {}", case.label, dir.display());
                     continue;
                 }
-                let code = run_scene(
-                    models,
-                    &base.join(&case.scene),
-                    Some(dir),
-                    t_end,
-                    false,
-                    false,
-                    &sets,
-                );
+                let mut scene = base.join(&case.scene);
+                if !edits.is_empty() {
+                    match edit_scene(&scene, &edits, Some(&dir)) {
+                        Ok(edited) => scene = edited,
+                        Err(e) => {
+                            eprintln!("error: {e}");
+                            return 2;
+                        }
+                    }
+                }
+                let code = run_scene(models, &scene, Some(dir), t_end, false, false, &sets);
                 if code != 0 {
                     failed += 1;
                 }
@@ -247,6 +258,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             set,
             reuse,
         } => {
+            if let Err(e) = start_threads(None, flush) {
+                eprintln!("error: {e}");
+                return 2;
+            }
             let Ok(sets) = parse_sets(&set) else { return 2 };
             let Some((name, values)) = parse_vary(&vary) else {
                 eprintln!("error: --vary takes NAME=V1,V2,... with numbers, not `{vary}`");
@@ -607,6 +622,22 @@ fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
 /// `NAME=VALUE` pairs from the command line.
 /// Whether `--set KEY=VALUE` edits the scene file itself (a dotted key such as
 /// `time.dt` or `grid.nx`, or a top-level key) rather than a constant or parameter.
+/// The worker threads (`threads`, or one per core) and this thread, each with
+/// subnormals flushed to zero when `flush` (see [`crate::subnormal`]).
+fn start_threads(threads: Option<usize>, flush: bool) -> Result<(), String> {
+    let mut pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0));
+    if flush {
+        crate::subnormal::flush_to_zero();
+        pool = pool.start_handler(|_| {
+            crate::subnormal::flush_to_zero();
+        });
+    }
+    pool.build_global().map_err(|e| match threads {
+        Some(n) => format!("cannot start {n} threads: {e}"),
+        None => format!("cannot start the worker threads: {e}"),
+    })
+}
+
 fn is_scene_key(set: &str) -> bool {
     let key = set.split_once('=').map_or(set, |(k, _)| k).trim();
     key.contains('.') || ["precision", "description", "model"].contains(&key)

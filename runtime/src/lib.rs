@@ -36,6 +36,7 @@ pub mod path;
 pub mod plots;
 pub mod runner;
 pub mod scene;
+pub mod subnormal;
 pub mod suite;
 pub mod svg;
 pub mod tip;

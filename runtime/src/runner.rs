@@ -72,6 +72,8 @@ pub struct Summary {
     pub cell_updates_per_second: f64,
     /// Threads of the rayon pool the step ran on.
     pub threads: usize,
+    /// Whether subnormal numbers were flushed to zero ([`crate::subnormal`]).
+    pub flush_subnormals: bool,
     /// The crack speed of [`Summary::speed_fit`], if a fit was possible.
     pub crack_speed: Option<f64>,
     /// Columns the moving window moved.
@@ -661,6 +663,7 @@ pub fn run<T: Real>(
             0.0
         },
         threads: rayon::current_num_threads(),
+        flush_subnormals: crate::subnormal::flushing(),
         crack_speed: fit.map(|f| f.speed),
         window_shifts: shifts,
         speed_fit: fit,

@@ -130,7 +130,13 @@ fn main() {
     let wanted = |k: &str| filter.is_empty() || filter.iter().any(|f| k.contains(f.as_str()));
     let mut rows = Vec::new();
     let mut roof = Vec::new();
-    for (nx, ny) in [(400, 200), (800, 400)] {
+    // `subnormal` alone runs only the early-state comparison at the end.
+    let sizes: &[(usize, usize)] = if filter.iter().all(|f| f == "subnormal") && !filter.is_empty() {
+        &[]
+    } else {
+        &[(400, 200), (800, 400)]
+    };
+    for &(nx, ny) in sizes {
         let s = scene(nx, ny);
         let state = warm(&s);
         let cells = nx * ny;
@@ -214,8 +220,10 @@ fn main() {
             });
         }
     }
-    print_table(&rows, &roof);
-    if wanted("subnormal") || filter.is_empty() {
+    if !sizes.is_empty() {
+        print_table(&rows, &roof);
+    }
+    if wanted("subnormal") {
         subnormals();
     }
 }

@@ -40,6 +40,10 @@ pub struct Params {
     pub phi_heal: f64,
     /// Amplitude of the temperature change, `gamma`.
     pub gamma: f64,
+    /// Phase-field mobility `M` (the rate of eq. 2.1.9 times `M`).
+    pub m: f64,
+    /// Scale `kappa` of the driving term of eq. 2.1.9.
+    pub kappa: f64,
 }
 
 /// The hand-written fracture model, a [`Model`] with the same slots as the
@@ -121,6 +125,8 @@ impl HandFracture {
                 t_hold: d[6].default,
                 phi_heal: d[7].default,
                 gamma: d[8].default,
+                m: d[9].default,
+                kappa: d[10].default,
             },
             switches: [thermal, damping, bounded, false, false],
             h,
@@ -328,7 +334,8 @@ impl HandFracture {
                 let v_prime = 0.5 * ph - 1.5 * ph * ph + ph * ph * ph;
                 let g_prime = 12.0 * ph * ph - 12.0 * ph * ph * ph;
                 // eq 2.1.9
-                let rate = p.d * lap - v_prime - 0.5 * p.mu * g_prime * (eel[[r, c]] - p.ec);
+                let rate = p.m
+                    * (p.d * lap - v_prime - p.kappa * 0.5 * p.mu * g_prime * (eel[[r, c]] - p.ec));
                 // eq 2.2.22, then the start-up hold and irreversibility
                 let mut new = ph + rate * dt;
                 if held {
@@ -363,7 +370,8 @@ impl Model<f64> for HandFracture {
     fn params(&self) -> Vec<f64> {
         let p = &self.p;
         vec![
-            p.lambda, p.mu, p.alpha, p.ec, p.d, p.c_broken, p.t_hold, p.phi_heal, p.gamma,
+            p.lambda, p.mu, p.alpha, p.ec, p.d, p.c_broken, p.t_hold, p.phi_heal, p.gamma, p.m,
+            p.kappa,
         ]
     }
     fn set_param(&mut self, index: usize, value: f64) {
@@ -378,6 +386,8 @@ impl Model<f64> for HandFracture {
             6 => &mut p.t_hold,
             7 => &mut p.phi_heal,
             8 => &mut p.gamma,
+            9 => &mut p.m,
+            10 => &mut p.kappa,
             _ => return,
         };
         *slot = value;

@@ -90,6 +90,7 @@ impl Model<f64> for NaiveFracture {
     fn step(&mut self, t: f64, dt: f64) {
         let p = &self.params;
         let (lambda, mu, ec, d, t_hold, phi_heal) = (p[0], p[1], p[3], p[4], p[6], p[7]);
+        let (mobility, kappa) = (p[9], p[10]);
         let k = lambda + mu;
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let (nx, ny) = (self.grid.nx, self.grid.ny);
@@ -161,7 +162,7 @@ impl Model<f64> for NaiveFracture {
         let v_prime = ph.mapv(|p| 0.5 * p - 1.5 * p * p + p * p * p);
         let g_prime = ph.mapv(|p| 12.0 * p * p - 12.0 * p * p * p);
         let e = at(&eel, 0, 0);
-        let rate = lap * d - v_prime - (g_prime * (0.5 * mu)) * (e - ec);
+        let rate = (lap * d - v_prime - (g_prime * (kappa * 0.5 * mu)) * (e - ec)) * mobility;
         let mut phi_new = &ph + &(rate * dt);
         if t < t_hold {
             phi_new.assign(&ph);

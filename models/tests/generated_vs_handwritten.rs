@@ -33,10 +33,15 @@ fn relative_difference(
 
 /// The chapter-3 scene on a 200 x 100 grid, with the load raised so that the short
 /// initial crack runs within the test.
+/// With `shear_as_printed`, the readings' parameters move off their printed values
+/// too (mobility M = 0.8, driving scale kappa = 0.9), so that both kernels are
+/// compared on them.
 fn reduced(shear_as_printed: bool) -> Scene {
     let switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
+    let readings = if shear_as_printed { "D = 1.0\nM = 0.8\nkappa = 0.9" } else { "D = 1.0" };
     let text = SCENE
         .replace("bounded = true", &switch)
+        .replace("D = 1.0", readings)
         .replace("nx = 800", "nx = 200")
         .replace("ny = 400", "ny = 100")
         .replace("eta = 20", "eta = 9")

@@ -282,3 +282,19 @@ fn every_shipped_scene_checks_clean() {
     }
     assert!(n >= 9, "only {n} scenes");
 }
+
+/// `check --set` sees the scene as the run would: D = 8 puts the phase field past
+/// its derived explicit limit at dt = 0.002 (refused, exit 1, the limit named);
+/// D = 2 passes; an unknown name is a usage error (exit 2).
+#[test]
+fn check_applies_set_values() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ch3_eta20.toml");
+    let o = stagger(&["check", scene, "--set", "D=8"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("past the stability limit") && err.contains("`phi` update"), "{err}");
+    let o = stagger(&["check", scene, "--set", "D=2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = stagger(&["check", scene, "--set", "no_such_name=1"]);
+    assert_eq!(o.status.code(), Some(2));
+}

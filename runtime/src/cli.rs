@@ -121,7 +121,13 @@ enum Command {
     /// Checks a model file (`.pf`: every error in it, with line, column and caret)
     /// or a scene file (against its model, with the stability limits) without
     /// running anything.
-    Check { file: PathBuf },
+    Check {
+        file: PathBuf,
+        /// Values as for `run` (repeatable; scenes only): the check sees the scene
+        /// as that run would.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
     /// Compiles a model file (`.pf`) and prints its stencil IR and the Rust the
     /// `model!` macro generates from it, formatted.
     Inspect {
@@ -314,45 +320,26 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let out = out.unwrap_or_else(|| default_out(&suite));
             write_report(&s, &out, results)
         }
-        Command::Check { file } if file.extension().is_some_and(|e| e == "pf") => {
+        Command::Check { file, .. } if file.extension().is_some_and(|e| e == "pf") => {
             check_model_file(&file)
         }
-        Command::Check { file: scene } => match load(models, &scene) {
-            Ok((s, entry)) => {
-                if let Err(e) = s.check(entry.info) {
-                    eprint!("{e}");
-                    return 1;
-                }
-                let notes = match check(entry, &s, false) {
-                    Ok(n) => n,
+        Command::Check { file: scene, set } => {
+            let (edits, plain): (Vec<String>, Vec<String>) =
+                set.into_iter().partition(|s| is_scene_key(s));
+            let Ok(sets) = parse_sets(&plain) else { return 2 };
+            let scene = if edits.is_empty() {
+                scene
+            } else {
+                match edit_scene(&scene, &edits, None) {
+                    Ok(edited) => edited,
                     Err(e) => {
-                        eprint!("{e}");
-                        return 1;
-                    }
-                };
-                match s.setup::<f64>(entry.info, entry.build_f64) {
-                    Ok(mut setup) => {
-                        let notes = match stability_gate(&s, &mut setup, false) {
-                            Ok(more) => notes.into_iter().chain(more).collect::<Vec<_>>(),
-                            Err(e) => {
-                                eprint!("{e}");
-                                return 1;
-                            }
-                        };
-                        for n in notes {
-                            println!("{n}");
-                        }
-                        println!("{}: ok", scene.display());
-                        0
-                    }
-                    Err(e) => {
-                        eprint!("{e}");
-                        1
+                        eprintln!("error: {e}");
+                        return 2;
                     }
                 }
-            }
-            Err(code) => code,
-        },
+            };
+            check_scene(models, &scene, &sets)
+        }
         Command::Inspect {
             model,
             ir,
@@ -710,6 +697,80 @@ fn edit_scene(
     Ok(edited)
 }
 
+/// `stagger check SCENE`: the scene's own checks, the model's, and the stability
+/// limits derived from the model file, with `--set` values applied.
+fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, f64)]) -> i32 {
+    let (mut s, entry) = match load(models, scene) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if let Err(e) = apply_sets(entry, &mut s, scene, sets) {
+        eprintln!("error: {e}");
+        return 2;
+    }
+    if let Err(e) = s.check(entry.info) {
+        eprint!("{e}");
+        return 1;
+    }
+    let notes = match check(entry, &s, false) {
+        Ok(n) => n,
+        Err(e) => {
+            eprint!("{e}");
+            return 1;
+        }
+    };
+    match s.setup::<f64>(entry.info, entry.build_f64) {
+        Ok(mut setup) => {
+            let notes = match stability_gate(&s, &mut setup, false) {
+                Ok(more) => notes.into_iter().chain(more).collect::<Vec<_>>(),
+                Err(e) => {
+                    eprint!("{e}");
+                    return 1;
+                }
+            };
+            for n in notes {
+                println!("{n}");
+            }
+            println!("{}: ok", scene.display());
+            0
+        }
+        Err(e) => {
+            eprint!("{e}");
+            1
+        }
+    }
+}
+
+/// Applies `--set NAME=VALUE` of numbers: a constant of the scene first (schedules
+/// and initial conditions read them), then a parameter of the model.
+fn apply_sets(
+    entry: &ModelEntry,
+    scene: &mut Scene,
+    path: &std::path::Path,
+    set: &[(String, f64)],
+) -> Result<(), String> {
+    for (name, value) in set {
+        if scene.set_constant(name, *value) {
+            continue;
+        }
+        if scene.spec.schedule.keys().any(|k| k.get_ref() == name) {
+            return Err(format!(
+                "--set {name}: {} drives `{name}` by a schedule, which would overwrite the value every step; set the constants its schedule uses instead",
+                path.display()
+            ));
+        }
+        if entry.info.param_index(name).is_none() {
+            return Err(format!(
+                "--set {name}: `{}` has no parameter `{name}` and {} has no constant `{name}`",
+                entry.info.name,
+                path.display()
+            ));
+        }
+        scene.set_param(name, *value);
+    }
+    Ok(())
+}
+
 fn parse_sets(sets: &[String]) -> Result<Vec<(String, f64)>, ()> {
     sets.iter()
         .map(|s| {
@@ -908,28 +969,9 @@ fn execute(
     let path = std::path::PathBuf::from(&provenance.scene_name);
     let path = path.as_path();
     let (set, t_end, force) = (&provenance.sets, provenance.t_end, provenance.force);
-    for (name, value) in set {
-        // A constant of the scene first (schedules and initial conditions read
-        // them), then a parameter of the model.
-        if scene.set_constant(name, *value) {
-            continue;
-        }
-        if scene.spec.schedule.keys().any(|k| k.get_ref() == name) {
-            eprintln!(
-                "error: --set {name}: {} drives `{name}` by a schedule, which would overwrite the value every step; set the constants its schedule uses instead",
-                path.display()
-            );
-            return 2;
-        }
-        if entry.info.param_index(name).is_none() {
-            eprintln!(
-                "error: --set {name}: `{}` has no parameter `{name}` and {} has no constant `{name}`",
-                entry.info.name,
-                path.display()
-            );
-            return 2;
-        }
-        scene.set_param(name, *value);
+    if let Err(e) = apply_sets(entry, &mut scene, path, set) {
+        eprintln!("error: {e}");
+        return 2;
     }
     // The scene's own checks first: a model's stability check needs a sane grid.
     if let Err(e) = scene.check(entry.info) {

@@ -131,7 +131,8 @@ fn main() {
     let mut rows = Vec::new();
     let mut roof = Vec::new();
     // `subnormal` alone runs only the early-state comparison at the end.
-    let sizes: &[(usize, usize)] = if filter.iter().all(|f| f == "subnormal") && !filter.is_empty() {
+    let sizes: &[(usize, usize)] = if filter.iter().all(|f| f == "subnormal") && !filter.is_empty()
+    {
         &[]
     } else {
         &[(400, 200), (800, 400)]
@@ -253,17 +254,32 @@ fn subnormals() {
         });
     }
     println!();
-    println!("800x400, 1 thread, generated fused, from a state 2000 steps in (wave fronts still crossing):");
+    println!(
+        "800x400, 1 thread, generated fused, from a state 2000 steps in (wave fronts still crossing):"
+    );
     println!();
     println!("| subnormals | f64 ms per step | f32 ms per step | f32 / f64 |");
     println!("|---|---|---|---|");
     for (flush, a, b) in &times {
-        let what = if *flush { "flushed to zero" } else { "IEEE (kept)" };
-        println!("| {what} | {:.3} | {:.3} | {:.2}x |", a * 1e3, b * 1e3, a / b);
+        let what = if *flush {
+            "flushed to zero"
+        } else {
+            "IEEE (kept)"
+        };
+        println!(
+            "| {what} | {:.3} | {:.3} | {:.2}x |",
+            a * 1e3,
+            b * 1e3,
+            a / b
+        );
     }
     if let [(_, a0, b0), (_, a1, b1)] = times[..] {
         println!();
-        println!("flushing speeds the step up {:.2}x (f64) and {:.2}x (f32)", a0 / a1, b0 / b1);
+        println!(
+            "flushing speeds the step up {:.2}x (f64) and {:.2}x (f32)",
+            a0 / a1,
+            b0 / b1
+        );
     }
 }
 

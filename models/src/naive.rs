@@ -187,7 +187,9 @@ impl Model<f64> for NaiveFracture {
 /// Builds the naive model; only the chapter-3 switches (thermal and damping off).
 pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
     assert!(
-        [0, 1, 4].iter().all(|&k| !switches.get(k).copied().unwrap_or(false)),
+        [0, 1, 4]
+            .iter()
+            .all(|&k| !switches.get(k).copied().unwrap_or(false)),
         "the naive kernel covers chapter 3 only (no thermal load, no damping, eq. 2.2.6 bracketed)"
     );
     Box::new(NaiveFracture::new(

@@ -292,9 +292,17 @@ fn check_applies_set_values() {
     let o = stagger(&["check", scene, "--set", "D=8"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("past the stability limit") && err.contains("`phi` update"), "{err}");
+    assert!(
+        err.contains("past the stability limit") && err.contains("`phi` update"),
+        "{err}"
+    );
     let o = stagger(&["check", scene, "--set", "D=2"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = stagger(&["check", scene, "--set", "no_such_name=1"]);
     assert_eq!(o.status.code(), Some(2));
 }

@@ -38,7 +38,11 @@ fn relative_difference(
 /// compared on them.
 fn reduced(shear_as_printed: bool) -> Scene {
     let switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
-    let readings = if shear_as_printed { "D = 1.0\nM = 0.8\nkappa = 0.9" } else { "D = 1.0" };
+    let readings = if shear_as_printed {
+        "D = 1.0\nM = 0.8\nkappa = 0.9"
+    } else {
+        "D = 1.0"
+    };
     let text = SCENE
         .replace("bounded = true", &switch)
         .replace("D = 1.0", readings)

@@ -218,7 +218,9 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             // as `run --set` does; the others set parameters.
             let (edits, plain): (Vec<String>, Vec<String>) =
                 set.into_iter().partition(|s| is_scene_key(s));
-            let Ok(sets) = parse_sets(&plain) else { return 2 };
+            let Ok(sets) = parse_sets(&plain) else {
+                return 2;
+            };
             let s = match crate::suite::Suite::load(&suite) {
                 Ok(s) => s,
                 Err(e) => {
@@ -326,7 +328,9 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
         Command::Check { file: scene, set } => {
             let (edits, plain): (Vec<String>, Vec<String>) =
                 set.into_iter().partition(|s| is_scene_key(s));
-            let Ok(sets) = parse_sets(&plain) else { return 2 };
+            let Ok(sets) = parse_sets(&plain) else {
+                return 2;
+            };
             let scene = if edits.is_empty() {
                 scene
             } else {

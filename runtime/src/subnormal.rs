@@ -74,7 +74,10 @@ mod tests {
         let tiny = std::hint::black_box(1e-300f64);
         let small = std::hint::black_box(1e-10f64);
         let plain = std::thread::spawn(move || tiny * small).join().unwrap();
-        assert!(plain > 0.0 && plain < f64::MIN_POSITIVE, "IEEE default: {plain:e}");
+        assert!(
+            plain > 0.0 && plain < f64::MIN_POSITIVE,
+            "IEEE default: {plain:e}"
+        );
         let flushed = std::thread::spawn(move || {
             assert!(!flushing());
             let on = flush_to_zero();

@@ -36,7 +36,11 @@ impl Liveness {
     }
 
     fn all(&self) -> u64 {
-        if self.n >= 6 { u64::MAX } else { (1u64 << (1usize << self.n)) - 1 }
+        if self.n >= 6 {
+            u64::MAX
+        } else {
+            (1u64 << (1usize << self.n)) - 1
+        }
     }
 
     /// The settings in which any of `members` is read.
@@ -63,7 +67,13 @@ impl Liveness {
                     .enumerate()
                     .filter_map(|(k, want)| {
                         let sw = &names.switches[k];
-                        want.map(|on| if on { quote! { #sw } } else { quote! { !#sw } })
+                        want.map(|on| {
+                            if on {
+                                quote! { #sw }
+                            } else {
+                                quote! { !#sw }
+                            }
+                        })
                     })
                     .collect();
                 if cubes.len() > 1 && lits.len() > 1 {

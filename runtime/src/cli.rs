@@ -185,21 +185,14 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             if let Some(dir) = resume {
                 return resume_run(models, &dir, t_end, !quiet);
             }
-            let (edits, plain): (Vec<String>, Vec<String>) =
-                set.into_iter().partition(|s| is_scene_key(s));
-            let Ok(set) = parse_sets(&plain) else {
+            let Some((edits, set)) = split_sets(set) else {
                 return 2;
             };
             let scene = scene.expect("clap requires a scene without --resume");
-            if !edits.is_empty() {
-                return match edit_scene(&scene, &edits, out.as_deref()) {
-                    Ok(edited) => run_scene(models, &edited, out, t_end, !quiet, force, &set),
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        2
-                    }
-                };
-            }
+            let scene = match scene_with_edits(&scene, &edits, out.as_deref()) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
             run_scene(models, &scene, out, t_end, !quiet, force, &set)
         }
         Command::Reproduce {
@@ -216,9 +209,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             // Scene keys (`switches.shear_as_printed=true`) edit every case's scene,
             // as `run --set` does; the others set parameters.
-            let (edits, plain): (Vec<String>, Vec<String>) =
-                set.into_iter().partition(|s| is_scene_key(s));
-            let Ok(sets) = parse_sets(&plain) else {
+            let Some((edits, sets)) = split_sets(set) else {
                 return 2;
             };
             let s = match crate::suite::Suite::load(&suite) {
@@ -237,16 +228,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     eprintln!("{}: reusing {}", case.label, dir.display());
                     continue;
                 }
-                let mut scene = base.join(&case.scene);
-                if !edits.is_empty() {
-                    match edit_scene(&scene, &edits, Some(&dir)) {
-                        Ok(edited) => scene = edited,
-                        Err(e) => {
-                            eprintln!("error: {e}");
-                            return 2;
-                        }
-                    }
-                }
+                let scene = match scene_with_edits(&base.join(&case.scene), &edits, Some(&dir)) {
+                    Ok(s) => s,
+                    Err(code) => return code,
+                };
                 let code = run_scene(models, &scene, Some(dir), t_end, false, false, &sets);
                 if code != 0 {
                     failed += 1;
@@ -326,23 +311,13 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             check_model_file(&file)
         }
         Command::Check { file: scene, set } => {
-            let (edits, plain): (Vec<String>, Vec<String>) =
-                set.into_iter().partition(|s| is_scene_key(s));
-            let Ok(sets) = parse_sets(&plain) else {
+            let Some((edits, sets)) = split_sets(set) else {
                 return 2;
             };
-            let scene = if edits.is_empty() {
-                scene
-            } else {
-                match edit_scene(&scene, &edits, None) {
-                    Ok(edited) => edited,
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return 2;
-                    }
-                }
-            };
-            check_scene(models, &scene, &sets)
+            match scene_with_edits(&scene, &edits, None) {
+                Ok(scene) => check_scene(models, &scene, &sets),
+                Err(code) => code,
+            }
         }
         Command::Inspect {
             model,
@@ -629,6 +604,29 @@ fn start_threads(threads: Option<usize>, flush: bool) -> Result<(), String> {
     })
 }
 
+/// `--set` values split into scene-key edits (`time.dt=0.001`) and numbers for
+/// constants and parameters (`D=2`); `None` (reported) if a number does not parse.
+fn split_sets(set: Vec<String>) -> Option<(Vec<String>, Vec<(String, f64)>)> {
+    let (edits, plain): (Vec<String>, Vec<String>) = set.into_iter().partition(|s| is_scene_key(s));
+    parse_sets(&plain).ok().map(|sets| (edits, sets))
+}
+
+/// The scene to run: `scene` itself, or with `edits` applied (see [`edit_scene`]);
+/// `Err` is the exit code of a reported failure.
+fn scene_with_edits(
+    scene: &std::path::Path,
+    edits: &[String],
+    out: Option<&std::path::Path>,
+) -> Result<PathBuf, i32> {
+    if edits.is_empty() {
+        return Ok(scene.to_path_buf());
+    }
+    edit_scene(scene, edits, out).map_err(|e| {
+        eprintln!("error: {e}");
+        2
+    })
+}
+
 fn is_scene_key(set: &str) -> bool {
     let key = set.split_once('=').map_or(set, |(k, _)| k).trim();
     key.contains('.') || ["precision", "description", "model"].contains(&key)
@@ -708,20 +706,9 @@ fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, 
         Ok(x) => x,
         Err(code) => return code,
     };
-    if let Err(e) = apply_sets(entry, &mut s, scene, sets) {
-        eprintln!("error: {e}");
-        return 2;
-    }
-    if let Err(e) = s.check(entry.info) {
-        eprint!("{e}");
-        return 1;
-    }
-    let notes = match check(entry, &s, false) {
+    let notes = match prepare(entry, &mut s, scene, sets, false) {
         Ok(n) => n,
-        Err(e) => {
-            eprint!("{e}");
-            return 1;
-        }
+        Err(code) => return code,
     };
     match s.setup::<f64>(entry.info, entry.build_f64) {
         Ok(mut setup) => {
@@ -743,6 +730,30 @@ fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, 
             1
         }
     }
+}
+
+/// The `--set` numbers applied, then the scene's own checks (first: a model's
+/// stability check needs a sane grid) and the model's: its notes, or the exit code
+/// of a reported refusal.
+fn prepare(
+    entry: &ModelEntry,
+    scene: &mut Scene,
+    path: &std::path::Path,
+    sets: &[(String, f64)],
+    force: bool,
+) -> Result<Vec<String>, i32> {
+    if let Err(e) = apply_sets(entry, scene, path, sets) {
+        eprintln!("error: {e}");
+        return Err(2);
+    }
+    if let Err(e) = scene.check(entry.info) {
+        eprint!("{e}");
+        return Err(1);
+    }
+    check(entry, scene, force).map_err(|e| {
+        eprint!("{e}");
+        1
+    })
 }
 
 /// Applies `--set NAME=VALUE` of numbers: a constant of the scene first (schedules
@@ -973,25 +984,13 @@ fn execute(
     let path = std::path::PathBuf::from(&provenance.scene_name);
     let path = path.as_path();
     let (set, t_end, force) = (&provenance.sets, provenance.t_end, provenance.force);
-    if let Err(e) = apply_sets(entry, &mut scene, path, set) {
-        eprintln!("error: {e}");
-        return 2;
-    }
-    // The scene's own checks first: a model's stability check needs a sane grid.
-    if let Err(e) = scene.check(entry.info) {
-        eprint!("{e}");
-        return 1;
-    }
-    match check(entry, &scene, force) {
+    match prepare(entry, &mut scene, path, set, force) {
         Ok(notes) => {
             for n in notes {
                 eprintln!("{n}");
             }
         }
-        Err(e) => {
-            eprint!("{e}");
-            return 1;
-        }
+        Err(code) => return code,
     }
     let opts = RunOptions {
         out: out.clone(),

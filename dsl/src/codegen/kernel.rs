@@ -419,6 +419,11 @@ pub fn sweep_band(
         let rows = Literal::usize_unsuffixed(stage.ring_rows());
         for &m in &stage.members {
             let ring = names.rings[m as usize].clone();
+            // A ring no live term reads keeps one row: its slices are still passed.
+            let rows = match live.condition(live.mask(&[m]), names) {
+                Some(c) => quote! { if #c { #rows } else { 1 } },
+                None => quote! { #rows },
+            };
             rings.push(quote! { let mut #ring = rt::bands::RowRing::<T>::new(#rows, stride); });
         }
         let name = &f.name;

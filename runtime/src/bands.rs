@@ -11,15 +11,22 @@ pub fn band_rows(ny: usize) -> usize {
 }
 
 /// The interior rows of `field` cut into bands of `rows` rows (the last may be
-/// shorter), each a mutable slice of whole array rows.
-pub fn split_rows<T: Real>(field: &mut Field<T>, rows: usize) -> Vec<&mut [T]> {
+/// shorter), each a mutable slice of whole array rows, as a parallel iterator
+/// (nothing is allocated: the step zips one of these per evolved field).
+pub fn par_bands<T: Real>(field: &mut Field<T>, rows: usize) -> rayon::slice::ChunksMut<'_, T> {
+    use rayon::slice::ParallelSliceMut;
     let ny = field.ny();
     let stride = field.stride();
-    field.rows_mut(0, ny).chunks_mut(rows * stride).collect()
+    field.rows_mut(0, ny).par_chunks_mut(rows * stride)
 }
 
 /// The last few rows of an intermediate, reused in a ring as the sweep moves up:
 /// row `r` lives in slot `r mod rows`. Rows have the layout of field rows.
+///
+/// A model keeps one set of rings per band across steps (no allocation in the
+/// time loop), so a row holds whatever the last sweep wrote until a stage writes
+/// it again: the schedule writes every row before it is read. Debug builds start
+/// the rings as NaN, so that a read of a row no stage wrote shows in the results.
 pub struct RowRing<T> {
     rows: usize,
     stride: usize,
@@ -27,12 +34,17 @@ pub struct RowRing<T> {
 }
 
 impl<T: Real> RowRing<T> {
-    /// A ring of `rows` zeroed rows of `stride` values each.
+    /// A ring of `rows` rows of `stride` values each: zeros, or NaN in debug builds.
     pub fn new(rows: usize, stride: usize) -> Self {
+        let fill = if cfg!(debug_assertions) {
+            T::lit(f64::NAN)
+        } else {
+            T::zero()
+        };
         RowRing {
             rows,
             stride,
-            data: vec![T::zero(); rows * stride],
+            data: vec![fill; rows * stride],
         }
     }
 

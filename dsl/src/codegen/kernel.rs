@@ -414,6 +414,7 @@ pub fn sweep_band(
     let j = ident("j");
     let o = ident("o");
     let mut rings = Vec::new();
+    let mut ring_names = Vec::new();
     let mut stage_calls = Vec::new();
     for (s, (stage, f)) in sched.stages.iter().zip(stages).enumerate() {
         let rows = Literal::usize_unsuffixed(stage.ring_rows());
@@ -424,7 +425,8 @@ pub fn sweep_band(
                 Some(c) => quote! { if #c { #rows } else { 1 } },
                 None => quote! { #rows },
             };
-            rings.push(quote! { let mut #ring = rt::bands::RowRing::<T>::new(#rows, stride); });
+            rings.push(quote! { #ring: rt::bands::RowRing::new(#rows, stride), });
+            ring_names.push(ring);
         }
         let name = &f.name;
         let args = call_args(names, f, &r, None);
@@ -461,13 +463,28 @@ pub fn sweep_band(
     };
     let prime = Literal::isize_unsuffixed(sched.prime as isize);
     quote! {
+        /// The row buffers of one band. The model keeps one set per band from step
+        /// to step, so the time loop allocates nothing.
+        struct Rings<T> {
+            #(#ring_names: rt::bands::RowRing<T>,)*
+            _float: std::marker::PhantomData<T>,
+        }
+
+        /// One band's row buffers for this specialisation, `stride` values a row.
+        fn new_rings #decl (stride: usize) -> Rings<T> {
+            Rings {
+                #(#rings)*
+                _float: std::marker::PhantomData,
+            }
+        }
+
         /// Sweeps one band of rows: each clock tick runs the stages for the rows
         /// their buffers need next, then the update loop for row `j`.
         #[allow(clippy::too_many_arguments)]
-        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, mut band: Band<'_, T>) {
+        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, rings: &mut Rings<T>, mut band: Band<'_, T>) {
             let j0 = band.j0 as isize;
             let j1 = band.j1 as isize;
-            #(#rings)*
+            let Rings { #(#ring_names,)* .. } = rings;
             for #j in (j0 - #prime)..j1 {
                 #(#stage_calls)*
                 if #j >= j0 {

@@ -21,7 +21,7 @@ use crate::stencil::{Constraint, Origin, Program, StId};
 use emit::{Invariants, number};
 use names::{ModelNames, field_name, ident};
 use proc_macro2::{Literal, TokenStream};
-use quote::{format_ident, quote};
+use quote::quote;
 
 /// The generic parameters of everything that depends on the switches.
 pub struct Generics {
@@ -168,10 +168,10 @@ pub fn generate(
         .filter(|&k| prog.slots[k].kind != SlotKind::Input)
         .collect();
     let evolved_fields: Vec<_> = evolved.iter().map(|&k| slot_fields[k].clone()).collect();
-    let slices: Vec<_> = evolved_fields
+    // `((rings, ux), uy)`: the items of the zip of the band iterators in `advance`.
+    let band_pattern = evolved_fields
         .iter()
-        .map(|f| format_ident!("slices_{}", f))
-        .collect();
+        .fold(quote! { rings }, |acc, f| quote! { (#acc, #f) });
     let slot_docs: Vec<String> = prog
         .slots
         .iter()
@@ -315,6 +315,8 @@ pub fn generate(
                 #free_member
                 now: State<T>,
                 next: Next<T>,
+                /// Row buffers, one set per band, kept from step to step.
+                rings: Vec<Rings<T>>,
             }
 
             impl #decl #type_name #ty {
@@ -333,6 +335,7 @@ pub fn generate(
                         #free_init
                         now: State { #(#slot_fields: #allocs,)* },
                         next: Next { #(#evolved_fields: #next_allocs,)* },
+                        rings: Vec::new(),
                     }
                 }
 
@@ -353,17 +356,26 @@ pub fn generate(
                     let (nx, ny) = (self.grid.nx, self.grid.ny);
                     let stride = nx + 2 * HALO;
                     let rows = rt::bands::band_rows(ny);
-                    #(let mut #slices = rt::bands::split_rows(&mut self.next.#evolved_fields, rows).into_iter();)*
-                    let bands: Vec<Band<'_, T>> = (0..ny.div_ceil(rows))
-                        .map(|b| Band {
-                            j0: b * rows,
-                            j1: ((b + 1) * rows).min(ny),
-                            #(#evolved_fields: #slices.next().expect("one slice per band"),)*
-                        })
-                        .collect();
+                    let n_bands = ny.div_ceil(rows);
+                    if self.rings.len() < n_bands {
+                        // The first step (or a pool with more threads): one set of row
+                        // buffers per band, kept from then on.
+                        self.rings.resize_with(n_bands, || new_rings #args(stride));
+                    }
                     let now = &self.now;
                     #free_let
-                    bands.into_par_iter().for_each(|band| sweep_band #args(now, &inv, #free_arg nx, stride, band));
+                    self.rings[..n_bands]
+                        .par_iter_mut()
+                        #(.zip(rt::bands::par_bands(&mut self.next.#evolved_fields, rows)))*
+                        .enumerate()
+                        .for_each(|(b, #band_pattern)| {
+                            let band = Band {
+                                j0: b * rows,
+                                j1: ((b + 1) * rows).min(ny),
+                                #(#evolved_fields,)*
+                            };
+                            sweep_band #args(now, &inv, #free_arg nx, stride, rings, band)
+                        });
                     #(std::mem::swap(&mut self.now.#evolved_fields, &mut self.next.#evolved_fields);)*
                 }
             }

@@ -327,8 +327,10 @@ fn print_table(rows: &[Row], roof: &[(String, usize, f64, f64, usize)]) {
             .find(|h| {
                 h.size == r.size && h.threads == r.threads && h.kernel == "hand-written two-pass"
             })
-            .map(|h| h.seconds);
-        let ratio = hand.map_or(String::new(), |h| format!("{:.2}x", h / r.seconds));
+            .map(|h| h.seconds)
+            .filter(|h| h.is_finite());
+        // "-" where a filter left the hand-written kernel out.
+        let ratio = hand.map_or("-".into(), |h| format!("{:.2}x", h / r.seconds));
         println!(
             "| {} | {} | {} | {} | {:.3} | {:.3e} | {ratio} |",
             r.size,
@@ -360,7 +362,7 @@ fn print_table(rows: &[Row], roof: &[(String, usize, f64, f64, usize)]) {
                 .map(|r| r.seconds)
         };
         match (find(a), find(b)) {
-            (Some(x), Some(y)) => format!("{:.2}", y / x),
+            (Some(x), Some(y)) if x.is_finite() && y.is_finite() => format!("{:.2}", y / x),
             _ => "-".into(),
         }
     };

@@ -211,17 +211,20 @@ fn fill_held<T: Real>(
     let (hx, hy) = half(f.location());
     // x sides over the interior rows, then y sides over whole rows (corners take
     // the y rule applied to x-filled values).
+    // The points a rule fills are the same in every row (column): found once per side.
     for (side, rule) in [(Side::Left, rules[0]), (Side::Right, rules[1])] {
+        let points = targets(side, rule, nx, h, hx);
         for j in 0..ny {
-            for (i, src) in targets(side, rule, nx, h, hx) {
+            for &(i, src) in &points {
                 set(f, rule, (i, j), src.map(|(s, sign)| ((s, j), sign)), held);
             }
         }
     }
     extrapolate(f, grid, rules, true);
     for (side, rule) in [(Side::Bottom, rules[2]), (Side::Top, rules[3])] {
+        let points = targets(side, rule, ny, h, hy);
         for i in -h..nx + h {
-            for (j, src) in targets(side, rule, ny, h, hy) {
+            for &(j, src) in &points {
                 set(f, rule, (i, j), src.map(|(s, sign)| ((i, s), sign)), held);
             }
         }
@@ -240,11 +243,7 @@ fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4], x_side
         let (surface, inner) = if low { (0, 1) } else { (n - 1, n - 2) };
         let (a, b) = (at(surface), at(inner));
         let (s, d) = (f.get(a.0, a.1), f.get(a.0, a.1) - f.get(b.0, b.1));
-        let halo: Vec<isize> = if low {
-            (-h..0).collect()
-        } else {
-            (n..n + h).collect()
-        };
+        let halo = if low { -h..0 } else { n..n + h };
         for k in halo {
             let p = at(k);
             f.set(p.0, p.1, s + d * T::lit((k - surface).abs() as f64));

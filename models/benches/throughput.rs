@@ -1,7 +1,9 @@
 //! Throughput of one chapter-3 fracture step for every kernel, grid size,
 //! precision and thread count, against the memory bandwidth measured in the same
 //! run: `cargo bench -p stagger-models --bench throughput` prints a Markdown table
-//! (medians of repeated steps) and the roofline figures.
+//! (medians of repeated steps) and the roofline figures. The kernels of one size
+//! and thread count are timed in interleaved rounds with the triad, so that the
+//! ratios are measured side by side on a machine whose load moves.
 //!
 //! Kernels: the generated one (fused schedule; recompute schedule; the general
 //! kernel with every switch on and its terms zero, against the chapter-3
@@ -76,40 +78,81 @@ fn load<T: Real>(m: &mut dyn Model<T>, state: &[Option<stagger_runtime::Field<f6
 
 /// Median seconds of one step (boundaries and kernel) over `reps` steps.
 fn time_steps<T: Real>(m: &mut Setup<T>, reps: usize) -> f64 {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|n| {
-            let start = Instant::now();
-            m.boundaries.apply(&mut *m.model);
-            m.model.step(4.0 + n as f64 * 0.002, 0.002);
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
+    let mut t: Vec<f64> = (0..reps).map(|n| one_step(m, n)).collect();
+    median(&mut t)
+}
+
+/// Seconds of one step (boundaries and kernel), the `n`-th of a series.
+fn one_step<T: Real>(m: &mut Setup<T>, n: usize) -> f64 {
+    let start = Instant::now();
+    m.boundaries.apply(&mut *m.model);
+    m.model.step(4.0 + n as f64 * 0.002, 0.002);
+    start.elapsed().as_secs_f64()
+}
+
+fn median(t: &mut [f64]) -> f64 {
     t.sort_by(f64::total_cmp);
     t[t.len() / 2]
 }
 
-/// Median bytes per second of the triad over `n` doubles per array.
-fn triad(n: usize) -> f64 {
-    let b = vec![1.0f64; n];
-    let c = vec![2.0f64; n];
-    let mut a = vec![0.0f64; n];
-    let mut t: Vec<f64> = (0..30)
-        .map(|_| {
-            let start = Instant::now();
-            a.par_chunks_mut(1 << 15)
-                .zip(b.par_chunks(1 << 15))
-                .zip(c.par_chunks(1 << 15))
-                .for_each(|((a, b), c)| {
-                    for k in 0..a.len() {
-                        a[k] = b[k] + 1.5 * c[k];
-                    }
-                });
-            black_box(&a);
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    24.0 * n as f64 / t[t.len() / 2]
+/// The triad `a = b + 1.5 c` over arrays of `n` doubles, in parallel chunks.
+struct Triad {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+}
+
+impl Triad {
+    fn new(n: usize) -> Self {
+        Triad {
+            a: vec![0.0; n],
+            b: vec![1.0; n],
+            c: vec![2.0; n],
+        }
+    }
+
+    /// Bytes per second of one pass (24 bytes per element: two reads, one write).
+    fn once(&mut self) -> f64 {
+        let start = Instant::now();
+        self.a
+            .par_chunks_mut(1 << 15)
+            .zip(self.b.par_chunks(1 << 15))
+            .zip(self.c.par_chunks(1 << 15))
+            .for_each(|((a, b), c)| {
+                for k in 0..a.len() {
+                    a[k] = b[k] + 1.5 * c[k];
+                }
+            });
+        black_box(&self.a);
+        24.0 * self.a.len() as f64 / start.elapsed().as_secs_f64()
+    }
+}
+
+/// One kernel under test: a step that times itself, and the times so far.
+struct Timed<'a> {
+    kernel: &'static str,
+    precision: &'static str,
+    /// Steps per round (the naive kernel is slow: fewer).
+    per_round: usize,
+    step: Box<dyn FnMut(usize) -> f64 + 'a>,
+    times: Vec<f64>,
+}
+
+impl<'a> Timed<'a> {
+    fn new<T: Real + 'a>(
+        kernel: &'static str,
+        precision: &'static str,
+        per_round: usize,
+        mut m: Setup<T>,
+    ) -> Self {
+        Timed {
+            kernel,
+            precision,
+            per_round,
+            step: Box::new(move |n| one_step(&mut m, n)),
+            times: Vec::new(),
+        }
+    }
 }
 
 struct Row {
@@ -120,6 +163,9 @@ struct Row {
     seconds: f64,
     cells: usize,
 }
+
+/// Rounds of interleaved timing per size and thread count.
+const ROUNDS: usize = 10;
 
 fn main() {
     // `cargo bench` passes `--bench`; any other argument filters by kernel name.
@@ -148,45 +194,39 @@ fn main() {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let mut push = |kernel, precision, seconds| {
-                    rows.push(Row {
-                        size: format!("{nx}x{ny}"),
-                        threads,
-                        kernel,
-                        precision,
-                        seconds,
-                        cells,
-                    })
-                };
-                let run64 = |kernel: &'static str, build: Build<f64>, reps: usize| {
+                // Every kernel of this size and thread count, set up on the same
+                // state, then timed in rounds: each round runs a few steps of each in
+                // turn (one untimed first, to bring its arrays back into cache) and
+                // one triad pass. On a shared machine the other tenants' load comes
+                // and goes within seconds; interleaving gives every kernel the same
+                // share of it, so the ratios hold even when the absolute times move.
+                let per = (reps / ROUNDS).max(3);
+                let mut kernels: Vec<Timed<'_>> = Vec::new();
+                let add64 = |kernels: &mut Vec<Timed<'_>>, kernel, build: Build<f64>, per| {
                     if wanted(kernel) {
                         let mut m = setup::<f64>(&s, build);
                         load(&mut *m.model, &state);
-                        time_steps(&mut m, reps)
-                    } else {
-                        f64::NAN
+                        kernels.push(Timed::new(kernel, "f64", per, m));
                     }
                 };
-                let fused = run64("generated fused", fracture::build::<f64>, reps);
-                push("generated fused", "f64", fused);
-                push(
+                add64(&mut kernels, "generated fused", fracture::build::<f64>, per);
+                add64(
+                    &mut kernels,
                     "generated recompute",
-                    "f64",
-                    run64(
-                        "generated recompute",
-                        fracture_recompute::build::<f64>,
-                        reps,
-                    ),
+                    fracture_recompute::build::<f64>,
+                    per,
                 );
-                push(
+                add64(
+                    &mut kernels,
                     "hand-written two-pass",
-                    "f64",
-                    run64("hand-written", handwritten::build, reps),
+                    handwritten::build,
+                    per,
                 );
-                push(
+                add64(
+                    &mut kernels,
                     "naive ndarray",
-                    "f64",
-                    run64("naive", naive::build, reps / 4),
+                    naive::build,
+                    (per / 4).max(1),
                 );
                 if wanted("general") {
                     // Every switch on, the terms zero: dT = 0, f = 0, c_broken = 0.
@@ -200,24 +240,66 @@ fn main() {
                     m.model
                         .set_param(fracture::INFO.param_index("c_broken").unwrap(), 0.0);
                     load(&mut *m.model, &state);
-                    push(
+                    kernels.push(Timed::new(
                         "generated general (all switches on, terms zero)",
                         "f64",
-                        time_steps(&mut m, reps),
-                    );
+                        per,
+                        m,
+                    ));
                 }
                 if wanted("generated fused") {
                     let mut m = setup::<f32>(&s, fracture::build::<f32>);
                     load(&mut *m.model, &state);
-                    push("generated fused", "f32", time_steps(&mut m, reps));
-                }
-                if wanted("interpreter") && threads == 1 && cells <= 100_000 {
-                    push("reference interpreter", "f64", interpreter(&s, &state));
+                    kernels.push(Timed::new("generated fused", "f32", per, m));
                 }
                 // Bandwidth at the size of the state: 5 evolved slots and their
                 // next values, f64, with halos.
-                let n = 10 * (nx + 2) * (ny + 2);
-                roof.push((format!("{nx}x{ny}"), threads, triad(n), fused, cells));
+                let mut triad = Triad::new(10 * (nx + 2) * (ny + 2));
+                let mut bandwidth = Vec::new();
+                for round in 0..ROUNDS {
+                    for k in kernels.iter_mut() {
+                        (k.step)(round * (k.per_round + 1));
+                        for n in 0..k.per_round {
+                            let t = (k.step)(round * (k.per_round + 1) + n + 1);
+                            k.times.push(t);
+                        }
+                    }
+                    for _ in 0..3 {
+                        bandwidth.push(triad.once());
+                    }
+                }
+                let mut fused = f64::NAN;
+                for k in kernels.iter_mut() {
+                    let seconds = median(&mut k.times);
+                    if k.kernel == "generated fused" && k.precision == "f64" {
+                        fused = seconds;
+                    }
+                    rows.push(Row {
+                        size: format!("{nx}x{ny}"),
+                        threads,
+                        kernel: k.kernel,
+                        precision: k.precision,
+                        seconds,
+                        cells,
+                    });
+                }
+                if wanted("interpreter") && threads == 1 && cells <= 100_000 {
+                    rows.push(Row {
+                        size: format!("{nx}x{ny}"),
+                        threads,
+                        kernel: "reference interpreter",
+                        precision: "f64",
+                        seconds: interpreter(&s, &state),
+                        cells,
+                    });
+                }
+                roof.push((
+                    format!("{nx}x{ny}"),
+                    threads,
+                    median(&mut bandwidth),
+                    fused,
+                    cells,
+                ));
             });
         }
     }

@@ -197,7 +197,7 @@ fn main() {
                 // Every kernel of this size and thread count, set up on the same
                 // state, then timed in rounds: each round runs a few steps of each in
                 // turn (one untimed first, to bring its arrays back into cache) and
-                // one triad pass. On a shared machine the other tenants' load comes
+                // four triad passes (the first untimed). On a shared machine the other tenants' load comes
                 // and goes within seconds; interleaving gives every kernel the same
                 // share of it, so the ratios hold even when the absolute times move.
                 let per = (reps / ROUNDS).max(3);
@@ -264,6 +264,8 @@ fn main() {
                             k.times.push(t);
                         }
                     }
+                    // Like the kernels: the first pass of a round is not timed.
+                    triad.once();
                     for _ in 0..3 {
                         bandwidth.push(triad.once());
                     }

@@ -195,11 +195,12 @@ fn main() {
                 .unwrap();
             pool.install(|| {
                 // Every kernel of this size and thread count, set up on the same
-                // state, then timed in rounds: each round runs a few steps of each in
-                // turn (one untimed first, to bring its arrays back into cache) and
-                // four triad passes (the first untimed). On a shared machine the other tenants' load comes
-                // and goes within seconds; interleaving gives every kernel the same
-                // share of it, so the ratios hold even when the absolute times move.
+                // state, then timed in rounds: each round runs a few steps of each
+                // in turn (one untimed first, to bring its arrays back into cache)
+                // and four triad passes (the first untimed). On a shared machine
+                // the other tenants' load comes and goes within seconds;
+                // interleaving gives every kernel the same share of it, so the
+                // ratios hold even when the absolute times move.
                 let per = (reps / ROUNDS).max(3);
                 let mut kernels: Vec<Timed<'_>> = Vec::new();
                 let add64 = |kernels: &mut Vec<Timed<'_>>, kernel, build: Build<f64>, per| {

@@ -35,6 +35,34 @@ pub const HYSTERESIS: f64 = 2.0;
 /// Cells x must fall back from its largest value before the tip counts as turning back.
 pub const TURN_BACK: f64 = 20.0;
 
+/// Rows from the grid's bottom or top row within which the tip record counts as
+/// having reached the strip's edge ([`edge_reached`]).
+pub const EDGE: f64 = 1.0;
+
+/// The first sample `(t, x)` whose tip sits on the grid's bottom or top row
+/// (`ny` rows). A crack that reaches a free edge, or the plate breaking along it,
+/// ends the path: what the tracker records after that is not a crack tip, and the
+/// report analyses the track up to it and says so.
+pub fn edge_reached(track: &[(f64, f64, f64, usize)], ny: f64) -> Option<(f64, f64)> {
+    track
+        .iter()
+        .find(|p| p.2 < EDGE || p.2 > ny - 1.0 - EDGE)
+        .map(|p| (p.0, p.1))
+}
+
+/// The samples before [`edge_reached`], and the note the report adds to the regime.
+fn before_edge(track: &[(f64, f64, f64, usize)], ny: f64) -> (usize, String) {
+    match edge_reached(track, ny) {
+        None => (track.len(), String::new()),
+        Some((t, x)) => (
+            track.iter().position(|p| p.0 >= t).unwrap_or(track.len()),
+            format!(
+                "; the tip record reaches the edge of the strip at t = {t:.0} (x = {x:.0}), the path is taken up to there"
+            ),
+        ),
+    }
+}
+
 /// What [`analyse`] finds in a crack's path; lengths in cells.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathSummary {
@@ -252,9 +280,10 @@ pub fn report(
         // The path is the phase-field tip's; the row of largest energy near it (what
         // the document plots) jumps between rows by a few cells from one sample to
         // the next, so it is shown beside it and summarised by its median.
-        let points: Vec<(f64, f64, f64)> = m.track.iter().map(|p| (p.0, p.1, p.2)).collect();
-        let energy_path: Vec<(f64, f64)> = m
-            .track
+        let (kept, edge_note) = before_edge(&m.track, m.ny);
+        let track = &m.track[..kept];
+        let points: Vec<(f64, f64, f64)> = track.iter().map(|p| (p.0, p.1, p.2)).collect();
+        let energy_path: Vec<(f64, f64)> = track
             .iter()
             .enumerate()
             .filter_map(|(k, p)| ys.get(k).filter(|v| v.is_finite()).map(|&y| (p.1, y)))
@@ -269,8 +298,7 @@ pub fn report(
             v.sort_by(f64::total_cmp);
             v.get(v.len() / 2).copied()
         };
-        let energy_x: Vec<(f64, f64, f64)> = m
-            .track
+        let energy_x: Vec<(f64, f64, f64)> = track
             .iter()
             .enumerate()
             .filter_map(|(k, p)| xe.get(k).filter(|v| v.is_finite()).map(|&x| (p.0, x, p.2)))
@@ -298,7 +326,7 @@ pub fn report(
                 });
                 let back = turn_back(&energy_x).or(s.turn_back);
                 vec![
-                    regime_with_branches(s, &m.track),
+                    regime_with_branches(s, track) + &edge_note,
                     onset,
                     f1(s.wavelength),
                     f1(s.amplitude),
@@ -428,7 +456,9 @@ pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
         Ok(m) => m,
         Err(e) => return format!("| {name} = {value} | not run ({e}) | | | | | |"),
     };
-    let points: Vec<(f64, f64, f64)> = m.track.iter().map(|p| (p.0, p.1, p.2)).collect();
+    let (kept, edge_note) = before_edge(&m.track, m.ny);
+    let track = &m.track[..kept];
+    let points: Vec<(f64, f64, f64)> = track.iter().map(|p| (p.0, p.1, p.2)).collect();
     let f1 = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.1}"));
     match analyse(&points) {
         None => format!(
@@ -437,7 +467,7 @@ pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
         ),
         Some(s) => format!(
             "| {name} = {value} | {} | {} | {} | {} | {} | {} |",
-            regime_with_branches(&s, &m.track),
+            regime_with_branches(&s, track) + &edge_note,
             s.onset
                 .map_or("none".into(), |(t, x)| format!("t = {t:.0}, x = {x:.0}")),
             f1(s.wavelength),
@@ -464,6 +494,25 @@ pub fn scan_table(rows: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tip_record_on_the_edge_row_ends_the_path() {
+        // A straight crack at y = 100 of a 201-row grid, then the record jumps to
+        // the bottom-right corner (the plate breaking at the right edge).
+        let mut t: Vec<(f64, f64, f64, usize)> = (0..50)
+            .map(|k| (4.0 * k as f64, 300.0 + k as f64, 100.0, 1))
+            .collect();
+        assert_eq!(edge_reached(&t, 201.0), None);
+        t.push((200.0, 600.0, 0.0, 1));
+        t.push((204.0, 601.0, 0.0, 1));
+        assert_eq!(edge_reached(&t, 201.0), Some((200.0, 600.0)));
+        let (kept, note) = before_edge(&t, 201.0);
+        assert_eq!(kept, 50);
+        assert!(note.contains("t = 200"), "{note}");
+        // Within a cell of the top row counts too; 2 cells from it does not.
+        assert!(edge_reached(&[(0.0, 1.0, 199.5, 1)], 201.0).is_some());
+        assert!(edge_reached(&[(0.0, 1.0, 198.0, 1)], 201.0).is_none());
+    }
 
     fn track(f: impl Fn(f64) -> f64) -> Vec<(f64, f64, f64)> {
         (0..2000)

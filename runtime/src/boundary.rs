@@ -210,8 +210,8 @@ fn fill_held<T: Real>(
     let (nx, ny) = (grid.nx as isize, grid.ny as isize);
     let (hx, hy) = half(f.location());
     // x sides over the interior rows, then y sides over whole rows (corners take
-    // the y rule applied to x-filled values).
-    // The points a rule fills are the same in every row (column): found once per side.
+    // the y rule applied to x-filled values). The points a rule fills are the same
+    // in every row (column), so they are found once per side.
     for (side, rule) in [(Side::Left, rules[0]), (Side::Right, rules[1])] {
         let points = targets(side, rule, nx, h, hx);
         for j in 0..ny {

@@ -44,20 +44,25 @@ pub const EDGE: f64 = 1.0;
 /// ends the path: what the tracker records after that is not a crack tip, and the
 /// report analyses the track up to it and says so.
 pub fn edge_reached(track: &[(f64, f64, f64, usize)], ny: f64) -> Option<(f64, f64)> {
+    edge_index(track, ny).map(|k| (track[k].0, track[k].1))
+}
+
+/// Index of the sample [`edge_reached`] finds.
+fn edge_index(track: &[(f64, f64, f64, usize)], ny: f64) -> Option<usize> {
     track
         .iter()
-        .find(|p| p.2 < EDGE || p.2 > ny - 1.0 - EDGE)
-        .map(|p| (p.0, p.1))
+        .position(|p| p.2 < EDGE || p.2 > ny - 1.0 - EDGE)
 }
 
 /// The samples before [`edge_reached`], and the note the report adds to the regime.
 fn before_edge(track: &[(f64, f64, f64, usize)], ny: f64) -> (usize, String) {
-    match edge_reached(track, ny) {
+    match edge_index(track, ny) {
         None => (track.len(), String::new()),
-        Some((t, x)) => (
-            track.iter().position(|p| p.0 >= t).unwrap_or(track.len()),
+        Some(k) => (
+            k,
             format!(
-                "; the tip record reaches the edge of the strip at t = {t:.0} (x = {x:.0}), the path is taken up to there"
+                "; the tip record reaches the edge of the strip at t = {:.0} (x = {:.0}), the path is taken up to there",
+                track[k].0, track[k].1
             ),
         ),
     }

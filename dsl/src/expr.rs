@@ -411,6 +411,9 @@ impl<L: Leaf> Arena<L> {
                 if let Node::Neg(na) = *self.node(a) {
                     return self.bin(BinOp::Sub, b, na);
                 }
+                if let Some(r) = self.common_pow2(BinOp::Add, a, b) {
+                    return r;
+                }
                 // Addition commutes exactly in floating point: one order for both.
                 if self.as_num(a).is_none() && self.as_num(b).is_none() && b < a {
                     return self.intern(Node::Bin(BinOp::Add, b, a));
@@ -428,6 +431,9 @@ impl<L: Leaf> Arena<L> {
                 }
                 if let Node::Neg(nb) = *self.node(b) {
                     return self.bin(BinOp::Add, a, nb);
+                }
+                if let Some(r) = self.common_pow2(BinOp::Sub, a, b) {
+                    return r;
                 }
             }
             BinOp::Mul => {
@@ -456,6 +462,41 @@ impl<L: Leaf> Arena<L> {
                     let k = self.num(x * y);
                     return self.bin(BinOp::Mul, k, d);
                 }
+                // Powers of two move out of products, towards the invariants:
+                // (0.5 x) (0.5 y) = 0.25 (x y), and c (0.5 x) = (0.5 c) x where `c`
+                // reads no field (so `0.5 c` is computed once per step). Scaling by
+                // a power of two is exact, so these are exact rewrites (barring
+                // overflow and results below the smallest normal number).
+                if let Some(p) = self.pow2_factor(a)
+                    && self.as_num(b).is_none()
+                {
+                    let Node::Bin(_, _, x) = *self.node(a) else {
+                        unreachable!("pow2_factor matched a product")
+                    };
+                    return self.scaled_product(p, x, b);
+                }
+                if let Some(p) = self.pow2_factor(b)
+                    && self.as_num(a).is_none()
+                {
+                    let Node::Bin(_, _, y) = *self.node(b) else {
+                        unreachable!("pow2_factor matched a product")
+                    };
+                    return self.scaled_product(p, a, y);
+                }
+                if let (Some(x), Node::Bin(BinOp::Mul, c, d)) =
+                    (self.as_num(a), self.node(b).clone())
+                    && is_power_of_two(x)
+                    && !self.is_invariant(b)
+                {
+                    if self.is_invariant(c) {
+                        let k = self.bin(BinOp::Mul, a, c);
+                        return self.bin(BinOp::Mul, k, d);
+                    }
+                    if self.is_invariant(d) {
+                        let k = self.bin(BinOp::Mul, a, d);
+                        return self.bin(BinOp::Mul, k, c);
+                    }
+                }
                 // Keep numbers on the left: x * 2 = 2 * x.
                 if self.as_num(b).is_some() {
                     return self.bin(BinOp::Mul, b, a);
@@ -482,6 +523,50 @@ impl<L: Leaf> Arena<L> {
             }
         }
         self.intern(Node::Bin(op, a, b))
+    }
+
+    /// Whether `id` reads no leaf (numbers, parameters, spacings and time only):
+    /// the generated code computes such a value once per step.
+    pub fn is_invariant(&self, id: Id<L>) -> bool {
+        !self.any_leaf(id, &mut |_| true)
+    }
+
+    /// `p` if `id` is `p * x` with `p` a power of two and `x` not invariant.
+    fn pow2_factor(&self, id: Id<L>) -> Option<f64> {
+        match *self.node(id) {
+            Node::Bin(BinOp::Mul, c, _) => self
+                .as_num(c)
+                .filter(|&p| is_power_of_two(p) && !self.is_invariant(id)),
+            _ => None,
+        }
+    }
+
+    /// `(p x) y` with `p` a power of two: `(p y) x` when `y` is invariant (the
+    /// factor joins it), else `p (x y)` (the factor moves out). Both exact.
+    fn scaled_product(&mut self, p: f64, x: Id<L>, y: Id<L>) -> Id<L> {
+        let p = self.num(p);
+        if self.is_invariant(y) {
+            let k = self.bin(BinOp::Mul, p, y);
+            return self.bin(BinOp::Mul, k, x);
+        }
+        let xy = self.bin(BinOp::Mul, x, y);
+        self.bin(BinOp::Mul, p, xy)
+    }
+
+    /// `p x op p y = p (x op y)` for `op` `+` or `-` and the same power of two `p`
+    /// (exact: both sides are the rounded `p (x op y)`).
+    fn common_pow2(&mut self, op: BinOp, a: Id<L>, b: Id<L>) -> Option<Id<L>> {
+        let p = self.pow2_factor(a)?;
+        if self.pow2_factor(b) != Some(p) {
+            return None;
+        }
+        let (Node::Bin(_, pa, x), Node::Bin(_, _, y)) =
+            (self.node(a).clone(), self.node(b).clone())
+        else {
+            return None;
+        };
+        let inner = self.bin(op, x, y);
+        Some(self.bin(BinOp::Mul, pa, inner))
     }
 
     /// `a + b`, simplified as [`Arena::bin`] does.
@@ -841,6 +926,76 @@ mod tests {
         // Operands of a commutative operation are ordered by handle.
         assert_eq!(a.display(c, &N), "x * (x * x)");
         assert_eq!(a.sub(x, x), zero);
+    }
+
+    fn eval(a: &Arena<X>, id: Id<X>, leaf: &dyn Fn(&str) -> f64, params: &[f64]) -> f64 {
+        match a.node(id) {
+            Node::Num(v) => v.0,
+            Node::Param(i) => params[*i as usize],
+            Node::Leaf(l) => leaf(l.0),
+            Node::Neg(x) => -eval(a, *x, leaf, params),
+            Node::Bin(op, x, y) => op.apply(eval(a, *x, leaf, params), eval(a, *y, leaf, params)),
+            other => unreachable!("not built here: {other:?}"),
+        }
+    }
+
+    /// The staggered flux difference `c (avg(g0, g1) avg(s0, s1) - avg(g2, g3)
+    /// avg(s2, s3))` loses its four halvings to one quarter, which joins the
+    /// invariant `c`; and that is exact: the folded form gives the same bits as the
+    /// textbook order over many random operands of mixed sign and magnitude.
+    #[test]
+    fn powers_of_two_move_into_the_invariants_exactly() {
+        let mut a: Arena<X> = Arena::new();
+        let names = ["g0", "g1", "g2", "g3", "s0", "s1", "s2", "s3"];
+        let v: Vec<Id<X>> = names.iter().map(|n| a.leaf(X(n))).collect();
+        let c = a.param(0);
+        let ga = a.average(v[0], v[1]);
+        let sa = a.average(v[4], v[5]);
+        let gb = a.average(v[2], v[3]);
+        let sb = a.average(v[6], v[7]);
+        let pa = a.mul(ga, sa);
+        let pb = a.mul(gb, sb);
+        let d = a.sub(pa, pb);
+        let e = a.mul(c, d);
+        assert_eq!(
+            a.display(e, &N),
+            "((g0 + g1) * (s0 + s1) - (g2 + g3) * (s2 + s3)) * (0.25 * p0)"
+        );
+        // (0.5 x) (4 y) - 2 (x y) = 0 is found too: 0.5 * 4 folds to 2.
+        let h = a.num(0.5);
+        let hx = a.mul(h, v[0]);
+        let four = a.num(4.0);
+        let fy = a.mul(four, v[1]);
+        let lhs = a.mul(hx, fy);
+        let two = a.num(2.0);
+        let xy = a.mul(v[0], v[1]);
+        let rhs = a.mul(two, xy);
+        assert_eq!(lhs, rhs);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut draw = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let m = (seed >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
+            let e = ((seed >> 3) % 13) as i32 - 6; // 1e-6 .. 1e6
+            let s = if seed & 1 == 0 { 1.0 } else { -1.0 };
+            s * (0.5 + m) * 10f64.powi(e)
+        };
+        for _ in 0..20_000 {
+            let x: Vec<f64> = (0..8).map(|_| draw()).collect();
+            let p = [draw()];
+            let leaf = |n: &str| x[names.iter().position(|m| *m == n).unwrap()];
+            let textbook = p[0]
+                * ((0.5 * (x[0] + x[1])) * (0.5 * (x[4] + x[5]))
+                    - (0.5 * (x[2] + x[3])) * (0.5 * (x[6] + x[7])));
+            let folded = eval(&a, e, &leaf, &p);
+            assert_eq!(
+                folded.to_bits(),
+                textbook.to_bits(),
+                "operands {x:?}, c = {}",
+                p[0]
+            );
+        }
     }
 
     #[test]

@@ -104,72 +104,32 @@ impl Schedule {
     /// The schedule of `prog` under `strategy`.
     pub fn new(prog: &Program, strategy: Strategy) -> Schedule {
         let n = prog.intermediates.len();
-        let mut buffered = vec![false; n];
-        let mut windows: Vec<Option<Window>> = vec![None; n];
         let roots = update_roots(prog);
-        // Consumers have higher indices than what they read, so deciding from the
-        // last intermediate down sees every consumer decided.
-        for k in (0..n as u32).rev() {
-            let mut uses: BTreeSet<(Context, i32, i32)> = BTreeSet::new();
-            // Treat k as buffered while looking for its uses, so they are reported.
-            buffered[k as usize] = true;
-            for &r in &roots {
-                visit(prog, &buffered, r, 0, 0, &mut |a, di, dj| {
-                    if a == k {
-                        uses.insert((Context::Update, di, dj));
-                    }
-                });
-            }
-            for c in (k + 1)..n as u32 {
-                if buffered[c as usize] {
-                    visit(
-                        prog,
-                        &buffered,
-                        prog.intermediates[c as usize].value,
-                        0,
-                        0,
-                        &mut |a, di, dj| {
-                            if a == k {
-                                uses.insert((Context::Buffer(c), di, dj));
-                            }
-                        },
-                    );
+        let after = after_stress(prog);
+        let mut forced = vec![false; n];
+        let (mut buffered, mut windows) = decide(prog, strategy, &roots, &after, &forced);
+        if strategy == Strategy::Fused {
+            // A value the update loop reads at one point only is recomputed there
+            // from what it is made of, which then has to be buffered. Buffering the
+            // value itself instead can take those out of the update loop (the
+            // energy of a cell, read where `phi` is updated, is one number made of
+            // four strains): keep whichever moves fewer values through the rings.
+            let mut best = ring_traffic(prog, &roots, &after, &buffered, &windows);
+            for x in 0..n {
+                if buffered[x] || !read_once_by_update(prog, &roots, &buffered, x as u32) {
+                    continue;
+                }
+                forced[x] = true;
+                let (b, w) = decide(prog, strategy, &roots, &after, &forced);
+                let t = ring_traffic(prog, &roots, &after, &b, &w);
+                if t < best {
+                    (best, buffered, windows) = (t, b, w);
+                } else {
+                    forced[x] = false;
                 }
             }
-            // A stress (`traction`) is always buffered: free sides zero its rows.
-            let masked = prog.intermediates[k as usize].traction_of.is_some() && !uses.is_empty();
-            let worth = masked
-                || (strategy == Strategy::Fused
-                    && uses.len() >= 2
-                    && cost(prog, prog.intermediates[k as usize].value) >= 2);
-            buffered[k as usize] = worth;
-            if !worth {
-                continue;
-            }
-            let mut w: Option<Window> = None;
-            for (ctx, di, dj) in uses {
-                let base = match ctx {
-                    Context::Update => Window {
-                        rows: (0, 0),
-                        cols: (0, 0),
-                    },
-                    Context::Buffer(c) => windows[c as usize].expect("consumers are decided first"),
-                };
-                let shifted = Window {
-                    rows: (base.rows.0 + dj, base.rows.1 + dj),
-                    cols: (base.cols.0 + di, base.cols.1 + di),
-                };
-                w = Some(match w {
-                    None => shifted,
-                    Some(o) => Window {
-                        rows: (o.rows.0.min(shifted.rows.0), o.rows.1.max(shifted.rows.1)),
-                        cols: (o.cols.0.min(shifted.cols.0), o.cols.1.max(shifted.cols.1)),
-                    },
-                });
-            }
-            windows[k as usize] = w;
         }
-        let stages = group_stages(prog, &buffered, &windows);
+        let stages = group_stages(prog, &buffered, &mut windows);
         let mut stage_of = vec![None; n];
         for (s, st) in stages.iter().enumerate() {
             for &m in &st.members {
@@ -191,6 +151,199 @@ impl Schedule {
             prime,
         }
     }
+}
+
+/// Where a value read by a buffered intermediate `c` at an offset is evaluated, if
+/// it is not buffered itself: in `c`'s loop. Loops are told apart by their lead and
+/// by whether they come after a stress (see [`group_stages`]); a value read at the
+/// point itself by several members of one loop is computed there once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Site {
+    Update(i32, i32),
+    Loop { lead: i32, after: bool },
+    Member(u32, i32, i32),
+}
+
+/// Which intermediates are buffered and their windows, deciding from the last
+/// intermediate down (consumers have higher indices than what they read, so every
+/// consumer is decided first). `forced` ones are buffered wherever they are read.
+fn decide(
+    prog: &Program,
+    strategy: Strategy,
+    roots: &[StId],
+    after: &[bool],
+    forced: &[bool],
+) -> (Vec<bool>, Vec<Option<Window>>) {
+    let n = prog.intermediates.len();
+    let mut buffered = vec![false; n];
+    let mut windows: Vec<Option<Window>> = vec![None; n];
+    for k in (0..n as u32).rev() {
+        let mut uses: BTreeSet<(Context, i32, i32)> = BTreeSet::new();
+        // Treat k as buffered while looking for its uses, so they are reported.
+        buffered[k as usize] = true;
+        for &r in roots {
+            visit(prog, &buffered, r, 0, 0, &mut |a, di, dj| {
+                if a == k {
+                    uses.insert((Context::Update, di, dj));
+                }
+            });
+        }
+        for c in (k + 1)..n as u32 {
+            if buffered[c as usize] {
+                visit(
+                    prog,
+                    &buffered,
+                    prog.intermediates[c as usize].value,
+                    0,
+                    0,
+                    &mut |a, di, dj| {
+                        if a == k {
+                            uses.insert((Context::Buffer(c), di, dj));
+                        }
+                    },
+                );
+            }
+        }
+        let sites: BTreeSet<Site> = uses
+            .iter()
+            .map(|&(ctx, di, dj)| match ctx {
+                Context::Update => Site::Update(di, dj),
+                Context::Buffer(c) if (di, dj) == (0, 0) => Site::Loop {
+                    lead: windows[c as usize]
+                        .expect("consumers are decided first")
+                        .rows
+                        .1,
+                    after: after[c as usize],
+                },
+                Context::Buffer(c) => Site::Member(c, di, dj),
+            })
+            .collect();
+        // A stress (`traction`) is always buffered: free sides zero its rows.
+        let masked = prog.intermediates[k as usize].traction_of.is_some() && !uses.is_empty();
+        let worth = masked
+            || (forced[k as usize] && !uses.is_empty())
+            || (strategy == Strategy::Fused
+                && sites.len() >= 2
+                && cost(prog, prog.intermediates[k as usize].value) >= 2);
+        buffered[k as usize] = worth;
+        if !worth {
+            continue;
+        }
+        let mut w: Option<Window> = None;
+        for (ctx, di, dj) in uses {
+            let base = match ctx {
+                Context::Update => Window {
+                    rows: (0, 0),
+                    cols: (0, 0),
+                },
+                Context::Buffer(c) => windows[c as usize].expect("consumers are decided first"),
+            };
+            let shifted = Window {
+                rows: (base.rows.0 + dj, base.rows.1 + dj),
+                cols: (base.cols.0 + di, base.cols.1 + di),
+            };
+            w = Some(match w {
+                None => shifted,
+                Some(o) => o.union(shifted),
+            });
+        }
+        windows[k as usize] = w;
+    }
+    (buffered, windows)
+}
+
+impl Window {
+    /// The smallest window holding both.
+    fn union(self, o: Window) -> Window {
+        Window {
+            rows: (self.rows.0.min(o.rows.0), self.rows.1.max(o.rows.1)),
+            cols: (self.cols.0.min(o.cols.0), self.cols.1.max(o.cols.1)),
+        }
+    }
+}
+
+/// Per intermediate: whether it reads a stress (a `traction` intermediate), directly
+/// or through others.
+fn after_stress(prog: &Program) -> Vec<bool> {
+    let mut after = vec![false; prog.intermediates.len()];
+    for k in 0..after.len() {
+        after[k] = direct_accesses(prog, prog.intermediates[k].value)
+            .into_iter()
+            .any(|a| match a {
+                Access::Inter { id, .. } => {
+                    prog.intermediates[id as usize].traction_of.is_some() || after[id as usize]
+                }
+                Access::Read { .. } => false,
+            });
+    }
+    after
+}
+
+/// Whether the update loop reads intermediate `x` (not buffered) at one offset and
+/// nothing buffered reads it.
+fn read_once_by_update(prog: &Program, roots: &[StId], buffered: &[bool], x: u32) -> bool {
+    let mut probe = buffered.to_vec();
+    probe[x as usize] = true;
+    let mut update = BTreeSet::new();
+    for &r in roots {
+        visit(prog, &probe, r, 0, 0, &mut |a, di, dj| {
+            if a == x {
+                update.insert((di, dj));
+            }
+        });
+    }
+    let mut elsewhere = false;
+    for c in 0..prog.intermediates.len() {
+        if buffered[c] {
+            visit(
+                prog,
+                &probe,
+                prog.intermediates[c].value,
+                0,
+                0,
+                &mut |a, _, _| {
+                    elsewhere |= a == x;
+                },
+            );
+        }
+    }
+    update.len() == 1 && !elsewhere
+}
+
+/// Values moved through row buffers per point: each buffered intermediate is stored
+/// once and loaded once per distinct offset at which another loop reads it (a read
+/// in its own loop at the point itself is a local value).
+fn ring_traffic(
+    prog: &Program,
+    roots: &[StId],
+    after: &[bool],
+    buffered: &[bool],
+    windows: &[Option<Window>],
+) -> usize {
+    let lp = |k: usize| (windows[k].map_or(0, |w| w.rows.1), after[k]);
+    let mut reads: BTreeSet<(u32, Option<(i32, bool)>, i32, i32)> = BTreeSet::new();
+    for &r in roots {
+        visit(prog, buffered, r, 0, 0, &mut |a, di, dj| {
+            reads.insert((a, None, di, dj));
+        });
+    }
+    for c in 0..prog.intermediates.len() {
+        if buffered[c] {
+            visit(
+                prog,
+                buffered,
+                prog.intermediates[c].value,
+                0,
+                0,
+                &mut |a, di, dj| {
+                    if !((di, dj) == (0, 0) && lp(a as usize) == lp(c)) {
+                        reads.insert((a, Some(lp(c)), di, dj));
+                    }
+                },
+            );
+        }
+    }
+    buffered.iter().filter(|&&b| b).count() + reads.len()
 }
 
 /// Everything the update loop evaluates: rates and constraint values.
@@ -288,15 +441,16 @@ fn cost(prog: &Program, root: StId) -> usize {
         .count()
 }
 
-/// Buffered intermediates with equal windows share a loop. (A member reads another
-/// member only at its own point: a window is the union of its consumers' windows
-/// shifted by the offsets they read at, so equal windows mean offset zero.)
-fn group_stages(prog: &Program, buffered: &[bool], windows: &[Option<Window>]) -> Vec<Stage> {
-    // Members with the same window share a loop, except that a stress (`traction`,
-    // zeroed beyond free sides after its row is computed) gets a loop of its own,
-    // between what it reads and what reads it: a consumer in its loop would see
-    // the value before it is zeroed. Level 0: no stress upstream; 1: a stress;
-    // 2: reads a stress.
+/// Buffered intermediates computed at the same lead share a loop, over the union of
+/// their windows (so that what several of them read at the point itself is computed
+/// once), except that one reading another in the same row at a different column
+/// runs in a later loop (a loop body loads before it stores). `windows` of merged
+/// members become their loop's.
+fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>]) -> Vec<Stage> {
+    // A stress (`traction`, zeroed beyond free sides after its row is computed)
+    // gets a loop of its own, between what it reads and what reads it: a consumer
+    // in its loop would see the value before it is zeroed. Level 0: no stress
+    // upstream; 1: a stress; 2: reads a stress.
     let mut level = vec![0u8; buffered.len()];
     for k in 0..buffered.len() {
         if !buffered[k] {
@@ -321,29 +475,72 @@ fn group_stages(prog: &Program, buffered: &[bool], windows: &[Option<Window>]) -
         );
         level[k] = if downstream { 2 } else { 0 };
     }
-    // Where nothing in a window reads a stress, one loop does.
-    let consumers: HashSet<Window> = (0..buffered.len())
+    let window = |k: usize| windows[k].expect("buffered intermediates have a window");
+    // Where nothing at a lead reads a stress, one loop does.
+    let consumers: HashSet<i32> = (0..buffered.len())
         .filter(|&k| buffered[k] && level[k] == 2)
-        .map(|k| windows[k].expect("buffered intermediates have a window"))
+        .map(|k| window(k).rows.1)
         .collect();
     for k in 0..buffered.len() {
-        if buffered[k]
-            && !consumers.contains(&windows[k].expect("buffered intermediates have a window"))
-        {
+        if buffered[k] && !consumers.contains(&window(k).rows.1) {
             level[k] = 0;
         }
     }
-    let mut groups: BTreeMap<(Window, u8), Vec<u32>> = BTreeMap::new();
+    let mut by_lead: BTreeMap<(i32, u8), Vec<u32>> = BTreeMap::new();
     for k in 0..buffered.len() {
         if buffered[k] {
-            let w = windows[k].expect("buffered intermediates have a window");
-            groups.entry((w, level[k])).or_default().push(k as u32);
+            by_lead
+                .entry((window(k).rows.1, level[k]))
+                .or_default()
+                .push(k as u32);
+        }
+    }
+    let mut groups: Vec<(Window, Vec<u32>)> = Vec::new();
+    for members in by_lead.into_values() {
+        // A member that reads another in the same row at another column goes to a
+        // later loop than it: depth = the longest such chain below it.
+        let mut depth: BTreeMap<u32, usize> = BTreeMap::new();
+        for &m in &members {
+            let mut d = 0;
+            visit(
+                prog,
+                buffered,
+                prog.intermediates[m as usize].value,
+                0,
+                0,
+                &mut |a, di, dj| {
+                    if dj == 0
+                        && di != 0
+                        && let Some(&da) = depth.get(&a)
+                    {
+                        d = d.max(da + 1);
+                    }
+                },
+            );
+            depth.insert(m, d);
+        }
+        let mut by_depth: BTreeMap<usize, Vec<u32>> = BTreeMap::new();
+        for &m in &members {
+            by_depth.entry(depth[&m]).or_default().push(m);
+        }
+        for part in by_depth.into_values() {
+            let w = part
+                .iter()
+                .map(|&m| window(m as usize))
+                .reduce(Window::union)
+                .expect("a group has members");
+            groups.push((w, part));
+        }
+    }
+    for (w, members) in &groups {
+        for &m in members {
+            windows[m as usize] = Some(*w);
         }
     }
     // Order: a stage runs after every stage it reads from.
     let mut stages: Vec<Stage> = groups
         .into_iter()
-        .map(|((window, _), members)| Stage { window, members })
+        .map(|(window, members)| Stage { window, members })
         .collect();
     let mut ordered = Vec::new();
     let mut done: HashSet<u32> = HashSet::new();

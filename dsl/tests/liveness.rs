@@ -9,30 +9,74 @@ fn fracture_rust() -> String {
     stagger_dsl::codegen::pretty(&c.rust(None, None)).unwrap()
 }
 
+/// Each stage's number and the values it computes, from its doc comment
+/// ("/** Stage N: computes `a` @ cell, `b` @ xedge at one row ...").
+fn stages(rust: &str) -> Vec<(String, Vec<String>)> {
+    rust.split("/** Stage ")
+        .skip(1)
+        .map(|s| {
+            let (n, rest) = s.split_once(": computes ").unwrap();
+            let list = rest.split(" at one row").next().unwrap();
+            let values = list
+                .split('`')
+                .skip(1)
+                .step_by(2)
+                .map(str::to_string)
+                .collect();
+            (n.to_string(), values)
+        })
+        .collect()
+}
+
+/// The condition of the `if` around the call of `stage_N` ("" if it is not called).
+fn call_condition<'a>(rust: &'a str, n: &str) -> &'a str {
+    match rust.split_once(&format!("stage_{n}::<")) {
+        Some((before, _)) => before
+            .rsplit("if ")
+            .next()
+            .and_then(|c| c.lines().next())
+            .unwrap_or(""),
+        None => "",
+    }
+}
+
 #[test]
 fn the_printed_shear_stages_run_only_with_their_switch() {
     let rust = fracture_rust();
-    // dux_dy and duy_dx are read only by `shear_as_printed` terms: each has a stage
-    // of its own, called only when the switch is on.
-    for (stage, value) in [("stage_0", "dux_dy"), ("stage_1", "duy_dx")] {
-        let doc = format!("/** Stage {}: computes `{value}`", &stage[6..]);
-        assert!(rust.contains(&doc), "{stage} no longer computes {value}");
-        let call = rust
-            .split(&format!("{stage}::<"))
-            .next()
-            .and_then(|before| before.rsplit("if ").next())
-            .unwrap();
-        assert!(
-            call.starts_with("SHEAR_AS_PRINTED && r >="),
-            "{stage} is called unguarded: `if {}`",
-            call.lines().next().unwrap_or("")
-        );
+    let stages = stages(&rust);
+    // dux_dy, duy_dx and shear_gap are read only by `shear_as_printed` terms. A
+    // stage of them alone is called only when the switch is on; in a stage shared
+    // with values every setting needs, their stores are guarded.
+    let shear = ["dux_dy", "duy_dx", "shear_gap"];
+    for value in shear {
+        let (n, members) = stages
+            .iter()
+            .find(|(_, m)| m.iter().any(|v| v == value))
+            .unwrap_or_else(|| panic!("no stage computes {value}"));
+        if members.iter().all(|m| shear.contains(&m.as_str())) {
+            let cond = call_condition(&rust, n);
+            assert!(
+                cond.starts_with("SHEAR_AS_PRINTED && r >="),
+                "stage {n} ({value}) is called unguarded: `if {cond}`"
+            );
+        } else {
+            let store = format!(
+                "if SHEAR_AS_PRINTED {{\n                    *buf_{value}.get_unchecked_mut(i) = {value};"
+            );
+            assert!(
+                rust.contains(&store),
+                "the store of {value} in stage {n} is not guarded"
+            );
+        }
     }
-    // shear_gap shares a stage with values every setting needs: its store is guarded.
-    assert!(
-        rust.contains("if SHEAR_AS_PRINTED {\n                    *buf_shear_gap.get_unchecked_mut(i) = shear_gap;"),
-        "the store of shear_gap is not guarded"
-    );
     // The stress is needed in every setting: its stage call has no switch condition.
-    assert!(rust.contains("if r >= j0 - 1 {\n                    stage_2::<"));
+    let (n, _) = stages
+        .iter()
+        .find(|(_, m)| m.iter().any(|v| v == "sigma.xx"))
+        .expect("a stage computes the stress");
+    assert!(
+        call_condition(&rust, n).starts_with("r >= j0 - 1"),
+        "the stress stage is guarded: `if {}`",
+        call_condition(&rust, n)
+    );
 }

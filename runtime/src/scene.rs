@@ -16,6 +16,11 @@ use stagger_dsl::span::{SourceFile, Span};
 use std::collections::BTreeMap;
 use toml::Spanned;
 
+/// Names every expression of a scene may use besides its `[constants]`: the grid
+/// (`nx, ny, dx, dy`), the time step `dt`, and `window_speed`, the speed of the
+/// material through a moving window (`dx / (window.every dt)`, 0 without one).
+pub const BUILT_IN_CONSTANTS: [&str; 6] = ["nx", "ny", "dx", "dy", "dt", "window_speed"];
+
 /// A scene file as written: every table and key, with spans for messages.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
@@ -43,7 +48,8 @@ pub struct SceneSpec {
     pub constants: BTreeMap<Spanned<String>, f64>,
     /// Initial value of each slot (unlisted slots start at zero), as an expression
     /// of `i, j` (point index), `x, y` (position in grid units: cells at `i + 1/2`),
-    /// `X, Y` (physical position), `nx, ny, dx, dy` and the constants.
+    /// `X, Y` (physical position), the built-in constants ([`BUILT_IN_CONSTANTS`])
+    /// and the scene's own.
     #[serde(default)]
     pub initial: BTreeMap<Spanned<String>, Spanned<String>>,
     /// Boundary rules by slot (`u.x`), field (`u`, also its velocity) or `default`.
@@ -401,7 +407,8 @@ impl Scene {
             .is_some_and(|p| p.get_ref() == "f32")
     }
 
-    /// Constants the expressions of this scene may use.
+    /// Constants the expressions of this scene may use: its `[constants]` and the
+    /// built-in ones ([`BUILT_IN_CONSTANTS`]).
     pub fn constants(&self) -> BTreeMap<String, f64> {
         let g = &self.spec.grid;
         let mut c: BTreeMap<String, f64> = self
@@ -414,7 +421,21 @@ impl Scene {
         c.insert("ny".into(), g.ny as f64);
         c.insert("dx".into(), g.dx);
         c.insert("dy".into(), g.dy);
+        c.insert("dt".into(), *self.spec.time.dt.get_ref());
+        c.insert("window_speed".into(), self.window_speed());
         c
+    }
+
+    /// The speed at which a moving window pulls the strip through it (length per
+    /// time: one column of width `dx` every `window.every` steps); 0 without a
+    /// window.
+    pub fn window_speed(&self) -> f64 {
+        match &self.spec.window {
+            Some(w) if w.every > 0 => {
+                self.spec.grid.dx / (w.every as f64 * *self.spec.time.dt.get_ref())
+            }
+            _ => 0.0,
+        }
     }
 
     /// Checks the scene against a model's description; returns the switch values.
@@ -443,6 +464,21 @@ impl Scene {
                 )
                 .label("unknown precision"),
             );
+        }
+        for name in s.constants.keys() {
+            if BUILT_IN_CONSTANTS.contains(&name.get_ref().as_str()) {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(name),
+                        format!(
+                            "`{}` is a built-in constant: nx, ny, dx, dy come from [grid], dt from [time], window_speed from [window]",
+                            name.get_ref(),
+                        ),
+                    )
+                    .label("rename this constant"),
+                );
+            }
         }
         let g = &s.grid;
         if g.nx < 4

@@ -984,6 +984,11 @@ fn execute(
     let path = std::path::PathBuf::from(&provenance.scene_name);
     let path = path.as_path();
     let (set, t_end, force) = (&provenance.sets, provenance.t_end, provenance.force);
+    // A snapshot between the file's t_end and a later `--t-end` is fine (and one
+    // after a shorter `--t-end`, as in a shortened run, is simply not reached).
+    if let Some(t) = t_end {
+        scene.spec.time.t_end = scene.spec.time.t_end.max(t);
+    }
     match prepare(entry, &mut scene, path, set, force) {
         Ok(notes) => {
             for n in notes {

@@ -86,6 +86,9 @@ pub struct Summary {
     /// tip's `energy`, where `phi >= level`): what the reaction term's stability
     /// limit depends on.
     pub max_energy_intact: Option<f64>,
+    /// Things the run wrote that a reader should know of (an output array with
+    /// values that are not finite), one line each.
+    pub warnings: Vec<String>,
 }
 
 /// A run that did not finish; the outputs written so far stay.
@@ -113,6 +116,8 @@ struct Recorder {
     max_energy: Option<f64>,
     track: Vec<(f64, Tip)>,
     file: Option<std::io::BufWriter<std::fs::File>>,
+    /// Warnings so far (for `summary.json`), at most one per output name.
+    warnings: Vec<String>,
 }
 
 impl Recorder {
@@ -133,7 +138,30 @@ impl Recorder {
             max_energy: None,
             track: Vec::new(),
             file,
+            warnings: Vec::new(),
         })
+    }
+
+    /// Says so (once per output, on stderr and in the summary) when an array about
+    /// to be written holds values that are not finite. The state passed the
+    /// watchdog, so these come from a derived quantity: an energy of broken
+    /// material, say, where the strain has no stiffness to bound it.
+    fn check_output(&mut self, name: &str, t: f64, a: &Array2<f64>) {
+        let bad = a.iter().filter(|v| !v.is_finite()).count();
+        let tag = format!("`{name}` ");
+        if bad == 0 || self.warnings.iter().any(|w| w.starts_with(&tag)) {
+            return;
+        }
+        let (j, i) = a
+            .indexed_iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(p, _)| p)
+            .expect("counted above");
+        let w = format!(
+            "{tag}at t = {t} has {bad} values that are not finite (the first at i = {i}, j = {j}); the state is finite, so a derived quantity overflowed there (written as is; pictures scale to the finite values)"
+        );
+        eprintln!("warning: {w}");
+        self.warnings.push(w);
     }
 
     fn push(&mut self, t: f64, tip: Tip, scheduled: &[f64]) -> std::io::Result<()> {
@@ -424,10 +452,12 @@ pub fn run<T: Real>(
             if s == n {
                 for name in &spec.output.png {
                     if let Some(a) = values(setup, name, t) {
+                        rec.check_output(name, t, &a);
                         let (lo, hi) = if name == "phi" {
                             (0.0, 1.0)
                         } else {
                             a.iter()
+                                .filter(|v| v.is_finite())
                                 .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)))
                         };
                         let p = rec
@@ -442,6 +472,7 @@ pub fn run<T: Real>(
                     let mut owned = Vec::new();
                     for name in &spec.output.vtk {
                         if let Some((on_vertices, a)) = vtk_values(setup, name, t) {
+                            rec.check_output(name, t, &a);
                             owned.push((name.clone(), on_vertices, a));
                         }
                     }
@@ -462,6 +493,7 @@ pub fn run<T: Real>(
                 }
                 for name in &spec.output.npy {
                     if let Some(a) = values(setup, name, t) {
+                        rec.check_output(name, t, &a);
                         let p = rec
                             .out
                             .join(format!("{}_t{}.npy", name.replace('.', "_"), ts));
@@ -669,6 +701,7 @@ pub fn run<T: Real>(
         speed_fit: fit,
         final_tip: rec.track.last().map(|p| p.1),
         max_energy_intact: rec.max_energy,
+        warnings: rec.warnings.clone(),
     };
     let title = Path::new(&scene.file.name)
         .file_stem()
@@ -686,5 +719,35 @@ pub fn run<T: Real>(
             summary: Some(summary),
         }),
         _ => Ok(summary),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_with_values_that_are_not_finite_is_reported_once_with_where() {
+        let dir = std::env::temp_dir().join(format!("stagger-check-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut rec = Recorder::new(&dir, false, &[]).unwrap();
+        let mut a = Array2::<f64>::zeros((3, 4));
+        rec.check_output("E_el", 1.0, &a);
+        assert!(rec.warnings.is_empty(), "a finite array is not reported");
+        a[[2, 1]] = f64::INFINITY;
+        a[[2, 3]] = f64::NAN;
+        rec.check_output("E_el", 2.0, &a);
+        rec.check_output("E_el", 3.0, &a);
+        assert_eq!(rec.warnings.len(), 1, "{:?}", rec.warnings);
+        let w = &rec.warnings[0];
+        assert!(w.starts_with("`E_el` at t = 2 has 2 values"), "{w}");
+        assert!(w.contains("i = 1, j = 2"), "{w}");
+        rec.check_output("phi", 3.0, &a);
+        assert_eq!(
+            rec.warnings.len(),
+            2,
+            "another output is reported on its own"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

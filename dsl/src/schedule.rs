@@ -12,7 +12,11 @@
 //! Strategies: [`Strategy::Recompute`] inlines everything but a stress named by a
 //! `traction` clause (free sides zero its buffered rows);
 //! [`Strategy::Fused`] buffers an intermediate when it is evaluated at two or more
-//! (context, offset) pairs and costs more than a read.
+//! places (the update loop at an offset, another loop at an offset; members of one
+//! loop reading it at the point itself count once) and costs more than a read; then
+//! it tries buffering each value the update loop reads at one point only, and keeps
+//! the change where fewer values pass through the rings. Stages at the same lead
+//! share one loop.
 
 use crate::expr::Node;
 use crate::stencil::{Access, Program, StId, constraint_values};

@@ -553,10 +553,11 @@ impl<L: Leaf> Arena<L> {
         self.bin(BinOp::Mul, p, xy)
     }
 
-    /// `p x op p y = p (x op y)` for `op` `+` or `-` and the same power of two `p`
-    /// (exact: both sides are the rounded `p (x op y)`).
+    /// `p x op p y = p (x op y)` for `op` `+` or `-` and the same positive power of
+    /// two `p` (exact: both sides are the rounded `p (x op y)`; a negative `p` could
+    /// turn `+0` into `-0`).
     fn common_pow2(&mut self, op: BinOp, a: Id<L>, b: Id<L>) -> Option<Id<L>> {
-        let p = self.pow2_factor(a)?;
+        let p = self.pow2_factor(a).filter(|&p| p > 0.0)?;
         if self.pow2_factor(b) != Some(p) {
             return None;
         }

@@ -447,9 +447,10 @@ fn cost(prog: &Program, root: StId) -> usize {
 
 /// Buffered intermediates computed at the same lead share a loop, over the union of
 /// their windows (so that what several of them read at the point itself is computed
-/// once), except that one reading another in the same row at a different column
-/// runs in a later loop (a loop body loads before it stores). `windows` of merged
-/// members become their loop's.
+/// once), except that one reading another from its ring (at any other offset) runs
+/// in a later loop: a loop body loads before it stores, and a ring read inside one
+/// loop would borrow the ring twice. `windows` of merged members become their
+/// loop's, and what they read from other loops is widened to match.
 fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>]) -> Vec<Stage> {
     // A stress (`traction`, zeroed beyond free sides after its row is computed)
     // gets a loop of its own, between what it reads and what reads it: a consumer
@@ -490,22 +491,98 @@ fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>
             level[k] = 0;
         }
     }
-    let mut by_lead: BTreeMap<(i32, u8), Vec<u32>> = BTreeMap::new();
+    // Rank: 0 for a member that reads no buffered value; otherwise the largest of
+    // the ranks of what it reads, plus one unless the read is at the point itself
+    // by a member of the same lead and level (which can then share its loop and
+    // take the value as a local). Every other read goes to an earlier loop: along
+    // any chain of reads the rank never falls and rises at every step that needs a
+    // ring, so members of one (lead, level, rank) read each other only at the point
+    // itself, and the loops ordered by rank respect every dependency.
+    let keys: Vec<(i32, u8)> = (0..buffered.len())
+        .map(|k| (windows[k].map_or(0, |w| w.rows.1), level[k]))
+        .collect();
+    let key = |k: usize| keys[k];
+    let mut rank = vec![0usize; buffered.len()];
+    for k in 0..buffered.len() {
+        if !buffered[k] {
+            continue;
+        }
+        let mut r = 0;
+        visit(
+            prog,
+            buffered,
+            prog.intermediates[k].value,
+            0,
+            0,
+            &mut |a, di, dj| {
+                let a = a as usize;
+                let local = (di, dj) == (0, 0) && key(a) == key(k);
+                r = r.max(rank[a] + usize::from(!local));
+            },
+        );
+        rank[k] = r;
+    }
+    // As late as its lead and level allow: every member joins the last loop of its
+    // (lead, level), then what reads it is placed after again. (Which terms a
+    // switch removes is not known here; this keeps the values of one lead in one
+    // loop unless a ring read forces them apart.)
+    let mut last: BTreeMap<(i32, u8), usize> = BTreeMap::new();
+    for k in (0..buffered.len()).filter(|&k| buffered[k]) {
+        let e = last.entry(key(k)).or_default();
+        *e = (*e).max(rank[k]);
+    }
+    for k in 0..buffered.len() {
+        if !buffered[k] {
+            continue;
+        }
+        let mut r = last[&key(k)];
+        visit(
+            prog,
+            buffered,
+            prog.intermediates[k].value,
+            0,
+            0,
+            &mut |a, di, dj| {
+                let a = a as usize;
+                let local = (di, dj) == (0, 0) && key(a) == key(k);
+                r = r.max(rank[a] + usize::from(!local));
+            },
+        );
+        rank[k] = r;
+    }
+    let mut by_loop: BTreeMap<(usize, i32, u8), Vec<u32>> = BTreeMap::new();
     for k in 0..buffered.len() {
         if buffered[k] {
-            by_lead
-                .entry((window(k).rows.1, level[k]))
+            let (lead, lv) = key(k);
+            by_loop
+                .entry((rank[k], lead, lv))
                 .or_default()
                 .push(k as u32);
         }
     }
-    let mut groups: Vec<(Window, Vec<u32>)> = Vec::new();
-    for members in by_lead.into_values() {
-        // A member that reads another in the same row at another column goes to a
-        // later loop than it: depth = the longest such chain below it.
-        let mut depth: BTreeMap<u32, usize> = BTreeMap::new();
-        for &m in &members {
-            let mut d = 0;
+    let groups: Vec<Vec<u32>> = by_loop.into_values().collect();
+    // A loop runs over the union of its members' windows, so a member may now be
+    // computed where it was not before: what it reads from other loops' rings must
+    // be there too. Widen the producers' windows (highest rank first, each loop to
+    // the union again) until every ring read is covered.
+    let mut group_of = vec![usize::MAX; buffered.len()];
+    for (g, members) in groups.iter().enumerate() {
+        for &m in members {
+            group_of[m as usize] = g;
+        }
+    }
+    let mut order: Vec<usize> = (0..groups.len()).collect();
+    order.sort_by_key(|&g| std::cmp::Reverse(rank[groups[g][0] as usize]));
+    for &g in &order {
+        let w = groups[g]
+            .iter()
+            .map(|&m| windows[m as usize].expect("buffered intermediates have a window"))
+            .reduce(Window::union)
+            .expect("a group has members");
+        for &m in &groups[g] {
+            windows[m as usize] = Some(w);
+        }
+        for &m in &groups[g] {
             visit(
                 prog,
                 buffered,
@@ -513,34 +590,25 @@ fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>
                 0,
                 0,
                 &mut |a, di, dj| {
-                    if dj == 0
-                        && di != 0
-                        && let Some(&da) = depth.get(&a)
-                    {
-                        d = d.max(da + 1);
+                    if group_of[a as usize] != g {
+                        let need = Window {
+                            rows: (w.rows.0 + dj, w.rows.1 + dj),
+                            cols: (w.cols.0 + di, w.cols.1 + di),
+                        };
+                        let have = windows[a as usize].expect("buffered");
+                        windows[a as usize] = Some(have.union(need));
                     }
                 },
             );
-            depth.insert(m, d);
-        }
-        let mut by_depth: BTreeMap<usize, Vec<u32>> = BTreeMap::new();
-        for &m in &members {
-            by_depth.entry(depth[&m]).or_default().push(m);
-        }
-        for part in by_depth.into_values() {
-            let w = part
-                .iter()
-                .map(|&m| window(m as usize))
-                .reduce(Window::union)
-                .expect("a group has members");
-            groups.push((w, part));
         }
     }
-    for (w, members) in &groups {
-        for &m in members {
-            windows[m as usize] = Some(*w);
-        }
-    }
+    let groups: Vec<(Window, Vec<u32>)> = groups
+        .into_iter()
+        .map(|members| {
+            let w = windows[members[0] as usize].expect("buffered intermediates have a window");
+            (w, members)
+        })
+        .collect();
     // Order: a stage runs after every stage it reads from.
     let mut stages: Vec<Stage> = groups
         .into_iter()

@@ -19,6 +19,7 @@ stagger_macros::model!(
 
 stagger_macros::model!("models/small/awkward_names.pf");
 stagger_macros::model!("models/small/stressed_plate.pf");
+stagger_macros::model!("models/small/ring_chains.pf");
 
 pub mod fuzz;
 pub mod harness;

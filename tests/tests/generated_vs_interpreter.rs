@@ -163,3 +163,15 @@ fn functions_of_parameters_alone_match_interpreter_bitwise() {
         assert_bitwise(&mut *m, invariant_calls::SOURCE, 40, 0.01);
     }
 }
+
+/// Buffered values read from each other's rings at other offsets (the fused
+/// schedule keeps such pairs in separate loops); also a compile test of that.
+#[test]
+fn ring_chains_match_interpreter_bitwise() {
+    let grid = Grid::new(21, 18, 0.1, 0.1);
+    let mut m = ring_chains::RingChains::<f64>::new(grid);
+    randomize(&mut m, &mut Rng::new(7), &|_| (0.0, 1.0));
+    // The diffusivity of c^2 + c is 2c + 1 <= 3 along three stencils: dt well
+    // below dx^2 / (4 * 3 * 3).
+    assert_bitwise(&mut m, ring_chains::SOURCE, 100, 1e-4);
+}

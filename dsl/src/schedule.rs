@@ -502,26 +502,28 @@ fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>
         .map(|k| (windows[k].map_or(0, |w| w.rows.1), level[k]))
         .collect();
     let key = |k: usize| keys[k];
-    let mut rank = vec![0usize; buffered.len()];
-    for k in 0..buffered.len() {
-        if !buffered[k] {
-            continue;
+    // Each member's rank from the ranks of what it reads, at least `floor(k)`
+    // (members in index order: what a member reads comes before it).
+    let place = |rank: &mut Vec<usize>, floor: &dyn Fn(usize) -> usize| {
+        for k in (0..buffered.len()).filter(|&k| buffered[k]) {
+            let mut r = floor(k);
+            visit(
+                prog,
+                buffered,
+                prog.intermediates[k].value,
+                0,
+                0,
+                &mut |a, di, dj| {
+                    let a = a as usize;
+                    let local = (di, dj) == (0, 0) && key(a) == key(k);
+                    r = r.max(rank[a] + usize::from(!local));
+                },
+            );
+            rank[k] = r;
         }
-        let mut r = 0;
-        visit(
-            prog,
-            buffered,
-            prog.intermediates[k].value,
-            0,
-            0,
-            &mut |a, di, dj| {
-                let a = a as usize;
-                let local = (di, dj) == (0, 0) && key(a) == key(k);
-                r = r.max(rank[a] + usize::from(!local));
-            },
-        );
-        rank[k] = r;
-    }
+    };
+    let mut rank = vec![0usize; buffered.len()];
+    place(&mut rank, &|_| 0);
     // As late as its lead and level allow: every member joins the last loop of its
     // (lead, level), then what reads it is placed after again. (Which terms a
     // switch removes is not known here; this keeps the values of one lead in one
@@ -531,25 +533,7 @@ fn group_stages(prog: &Program, buffered: &[bool], windows: &mut [Option<Window>
         let e = last.entry(key(k)).or_default();
         *e = (*e).max(rank[k]);
     }
-    for k in 0..buffered.len() {
-        if !buffered[k] {
-            continue;
-        }
-        let mut r = last[&key(k)];
-        visit(
-            prog,
-            buffered,
-            prog.intermediates[k].value,
-            0,
-            0,
-            &mut |a, di, dj| {
-                let a = a as usize;
-                let local = (di, dj) == (0, 0) && key(a) == key(k);
-                r = r.max(rank[a] + usize::from(!local));
-            },
-        );
-        rank[k] = r;
-    }
+    place(&mut rank, &|k| last[&key(k)]);
     let mut by_loop: BTreeMap<(usize, i32, u8), Vec<u32>> = BTreeMap::new();
     for k in 0..buffered.len() {
         if buffered[k] {

@@ -93,6 +93,12 @@ fn ch3_comparison(shear_as_printed: bool) {
             s.model.step(n as f64 * dt, dt);
         }
         if (n + 1) % 1000 == 0 {
+            // Compared as the next step sees them: halos and ghost points filled (a
+            // step leaves the ghost column of the mirror unfilled in one kernel and
+            // filled in the other, which fills its rows' halos as it writes them).
+            for s in [&mut generated, &mut hand] {
+                s.boundaries.apply(&mut *s.model);
+            }
             for (k, name) in slots.iter().enumerate() {
                 let d = relative_difference(&*generated.model, &*hand.model, name);
                 assert!(
@@ -188,6 +194,10 @@ fn thermal_comparison(free: bool) {
             s.boundaries.apply(&mut *s.model);
             s.model.step(n as f64 * dt, dt);
         }
+    }
+    // Compared with halos and ghost points filled, as in the chapter-3 comparison.
+    for s in [&mut generated, &mut hand] {
+        s.boundaries.apply(&mut *s.model);
     }
     for name in ["u.x", "u.y", "v.x", "v.y", "phi"] {
         let d = relative_difference(&*generated.model, &*hand.model, name);

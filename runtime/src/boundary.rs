@@ -18,6 +18,7 @@ use crate::grid::{Grid, Location};
 use crate::model::Model;
 use crate::real::Real;
 use std::fmt;
+use std::sync::{Arc, OnceLock};
 
 /// One side of the rectangular domain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -155,13 +156,26 @@ pub struct Boundaries {
     pub rules: Vec<[Rule; 4]>,
     /// Values captured for `Hold` sides, per slot (the whole array at capture time).
     held: Vec<Option<ndarray::Array2<f64>>>,
+    /// Per slot: the points its rules fill, worked out on the first [`Boundaries::apply`]
+    /// for the field's shape (the rules are fixed, so the points are the same every
+    /// step; a field of another shape gets a plan of its own, not kept).
+    plans: Vec<OnceLock<Plan>>,
+    /// The x sides of every slot as [`RowFills`], once [`Boundaries::attach`] has made
+    /// them (and handed them to a model).
+    row_fills: OnceLock<Arc<RowFills>>,
 }
 
 impl Boundaries {
     /// Boundaries with these rules (`rules[slot][side]`) and nothing captured yet.
     pub fn new(rules: Vec<[Rule; 4]>) -> Self {
         let held = vec![None; rules.len()];
-        Boundaries { rules, held }
+        let plans = vec![OnceLock::new(); rules.len()];
+        Boundaries {
+            rules,
+            held,
+            plans,
+            row_fills: OnceLock::new(),
+        }
     }
 
     /// The same rule on every side of each of `slots` slots.
@@ -170,7 +184,8 @@ impl Boundaries {
     }
 
     /// Records the current values of every field with a `Hold` side, to be restored
-    /// before each step. Call once, after setting the initial state.
+    /// before each step. Call once, after setting the initial state (and before
+    /// [`Boundaries::attach`]: row fills made before are not used again).
     pub fn capture<T: Real>(&mut self, model: &dyn Model<T>) {
         for (k, rules) in self.rules.iter().enumerate() {
             if rules.contains(&Rule::Hold)
@@ -179,91 +194,391 @@ impl Boundaries {
                 self.held[k] = Some(f.array().mapv(|v| v.as_f64()));
             }
         }
+        self.row_fills = OnceLock::new();
     }
 
-    /// Fills the halos of every allocated slot.
+    /// Hands the x sides of the rules to `model` ([`Model::set_row_fills`]), so that
+    /// its step fills each row's halo columns as it writes the row, and
+    /// [`Boundaries::apply`] after a step has only the y sides left to fill. The
+    /// result is the same as filling everything here: a rule along x reads only the
+    /// row it fills. A model that does not take row fills is filled here as before.
+    pub fn attach<T: Real>(&self, model: &mut dyn Model<T>) {
+        let grid = *model.grid();
+        let fills = self.row_fills.get_or_init(|| {
+            let slots = (0..self.rules.len())
+                .map(|k| {
+                    let f = model.slot(k)?;
+                    let plan = self.plan(k, Shape::of(f, &grid));
+                    let held = self.held[k].as_ref().and_then(|h| h.as_slice());
+                    Some(RowPlan::new(&plan, held))
+                })
+                .collect();
+            Arc::new(RowFills { slots })
+        });
+        model.set_row_fills(Some(fills.clone()));
+    }
+
+    /// Fills the halos of every allocated slot: only the y sides where the model's
+    /// last step has filled the x sides of every row ([`Boundaries::attach`]; nothing
+    /// has written the state since).
     pub fn apply<T: Real>(&self, model: &mut dyn Model<T>) {
         let grid = *model.grid();
-        for (k, rules) in self.rules.iter().enumerate() {
-            if let Some(f) = model.slot_mut(k) {
-                fill_held(f, &grid, rules, self.held[k].as_ref());
+        let rows_done = match (model.rows_filled(), self.row_fills.get()) {
+            (Some(theirs), Some(ours)) => Arc::ptr_eq(theirs, ours),
+            _ => false,
+        };
+        for k in 0..self.rules.len() {
+            let Some(f) = model.slot_mut(k) else {
+                continue;
+            };
+            if !f.is_allocated() {
+                continue;
             }
+            let shape = Shape::of(f, &grid);
+            let held = self.held[k].as_ref().and_then(|h| h.as_slice());
+            let cached;
+            let plan = match self.plans[k].get_or_init(|| Plan::new(shape, &self.rules[k])) {
+                p if p.shape == shape => p,
+                _ => {
+                    cached = Plan::new(shape, &self.rules[k]);
+                    &cached
+                }
+            };
+            plan.run(f, held, !rows_done);
+        }
+    }
+
+    /// The plan of slot `k` for a field of this shape.
+    fn plan(&self, k: usize, shape: Shape) -> Plan {
+        match self.plans[k].get_or_init(|| Plan::new(shape, &self.rules[k])) {
+            p if p.shape == shape => p.clone(),
+            _ => Plan::new(shape, &self.rules[k]),
         }
     }
 }
 
 /// Fills the halo of one field; `Hold` sides keep the field's current values.
 pub fn fill<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4]) {
-    fill_held(f, grid, rules, None);
+    if f.is_allocated() {
+        Plan::new(Shape::of(f, grid), rules).run(f, None, true);
+    }
 }
 
-fn fill_held<T: Real>(
-    f: &mut Field<T>,
-    grid: &Grid,
-    rules: &[Rule; 4],
-    held: Option<&ndarray::Array2<f64>>,
-) {
-    if !f.is_allocated() {
-        return;
-    }
-    let h = f.halo() as isize;
-    let (nx, ny) = (grid.nx as isize, grid.ny as isize);
-    let (hx, hy) = half(f.location());
-    // x sides over the interior rows, then y sides over whole rows (corners take
-    // the y rule applied to x-filled values). The points a rule fills are the same
-    // in every row (column), so they are found once per side.
-    for (side, rule) in [(Side::Left, rules[0]), (Side::Right, rules[1])] {
-        let points = targets(side, rule, nx, h, hx);
-        for j in 0..ny {
-            for &(i, src) in &points {
-                set(f, rule, (i, j), src.map(|(s, sign)| ((s, j), sign)), held);
-            }
-        }
-    }
-    extrapolate(f, grid, rules, true);
-    for (side, rule) in [(Side::Bottom, rules[2]), (Side::Top, rules[3])] {
-        let points = targets(side, rule, ny, h, hy);
-        for i in -h..nx + h {
-            for &(j, src) in &points {
-                set(f, rule, (i, j), src.map(|(s, sign)| ((i, s), sign)), held);
-            }
-        }
-    }
-    extrapolate(f, grid, rules, false);
+/// The x sides of the boundary rules of every slot of a model, one row at a time:
+/// what a model's step applies to each row of the new state as it writes it
+/// ([`Model::set_row_fills`]), while the row is in cache. Filling the halo columns
+/// in a pass of their own touches two cache lines of every row of every field; at
+/// 800 x 400 that pass cost a tenth of the kernel's time.
+#[derive(Debug)]
+pub struct RowFills {
+    slots: Vec<Option<RowPlan>>,
 }
 
-/// The halo beyond free sides: linear from the free surface (the first or last
-/// point, see [`crate::traction`]) and its inner neighbour. Called in the x pass
-/// (`x_sides`: over the interior rows) and in the y pass (over whole rows, so the
-/// corners extrapolate the x-filled values), like the other rules.
-fn extrapolate<T: Real>(f: &mut Field<T>, grid: &Grid, rules: &[Rule; 4], x_sides: bool) {
-    let h = f.halo() as isize;
-    let (nx, ny) = (grid.nx as isize, grid.ny as isize);
-    let line = |f: &mut Field<T>, n: isize, low: bool, at: &dyn Fn(isize) -> (isize, isize)| {
-        let (surface, inner) = if low { (0, 1) } else { (n - 1, n - 2) };
-        let (a, b) = (at(surface), at(inner));
-        let (s, d) = (f.get(a.0, a.1), f.get(a.0, a.1) - f.get(b.0, b.1));
-        let halo = if low { -h..0 } else { n..n + h };
-        for k in halo {
-            let p = at(k);
-            f.set(p.0, p.1, s + d * T::lit((k - surface).abs() as f64));
+impl RowFills {
+    /// Fills the x sides of interior row `j` of slot `slot`, given as the whole array
+    /// row (halo columns included).
+    #[inline]
+    pub fn fill<T: Real>(&self, slot: usize, j: usize, row: &mut [T]) {
+        if let Some(Some(p)) = self.slots.get(slot) {
+            let n = p.per_row;
+            run_fills(&p.fills, row, Some(&p.held[j * n..(j + 1) * n]));
         }
-    };
-    if x_sides {
-        for (low, rule) in [(true, rules[0]), (false, rules[1])] {
-            if rule == Rule::Free {
-                for j in 0..ny {
-                    line(f, nx, low, &|i| (i, j));
+    }
+}
+
+/// One slot's row fills, with the values of its `Hold` points row by row.
+#[derive(Debug)]
+struct RowPlan {
+    /// Fills of one row; `Held` ones index `held` within the row's block.
+    fills: Vec<Fill>,
+    /// `per_row` held values per interior row.
+    held: Vec<f64>,
+    per_row: usize,
+}
+
+impl RowPlan {
+    fn new(plan: &Plan, held: Option<&[f64]>) -> RowPlan {
+        let stride = (plan.shape.nx + 2 * plan.shape.halo) as usize;
+        let mut fills = plan.row.clone();
+        let mut columns = Vec::new();
+        for f in &mut fills {
+            if let Fill::Held { from, len, .. } = f {
+                let start = columns.len();
+                columns.extend(*from..*from + *len);
+                *from = start;
+            }
+        }
+        let mut values = Vec::with_capacity(columns.len() * plan.shape.ny as usize);
+        for j in 0..plan.shape.ny {
+            let base = plan.shape.flat((-plan.shape.halo, j));
+            for &c in &columns {
+                // Without a captured state a held point keeps its value: the fill
+                // is dropped below.
+                values.push(held.map_or(f64::NAN, |h| h[base..base + stride][c]));
+            }
+        }
+        if held.is_none() {
+            fills.retain(|f| !matches!(f, Fill::Held { .. }));
+            values.clear();
+            columns.clear();
+        }
+        RowPlan {
+            fills,
+            held: values,
+            per_row: columns.len(),
+        }
+    }
+}
+
+/// What a plan depends on besides the rules: the field's extent, halo and location.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Shape {
+    nx: isize,
+    ny: isize,
+    halo: isize,
+    location: Location,
+}
+
+impl Shape {
+    fn of<T: Real>(f: &Field<T>, grid: &Grid) -> Shape {
+        Shape {
+            nx: grid.nx as isize,
+            ny: grid.ny as isize,
+            halo: f.halo() as isize,
+            location: f.location(),
+        }
+    }
+
+    /// The position of point `(i, j)` in the array (row-major, halo included).
+    fn flat(&self, (i, j): (isize, isize)) -> usize {
+        ((j + self.halo) * (self.nx + 2 * self.halo) + i + self.halo) as usize
+    }
+}
+
+/// How one point is filled. Indices are positions in the array, or in the row for
+/// the fills of one row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Fill {
+    /// `len` points from `dst` on: the values from `src` on (one after the other,
+    /// in order), negated for an odd mirror.
+    From {
+        dst: usize,
+        src: usize,
+        len: usize,
+        negate: bool,
+    },
+    /// `len` points from `dst` on: the values captured for a `Hold` side, from `from`
+    /// on in the held values (kept as they are if none were captured).
+    Held { dst: usize, from: usize, len: usize },
+    /// Zero (`len` points from `dst` on: on an odd mirror's plane).
+    Zero { dst: usize, len: usize },
+    /// On the line through `surface` and `inner`, `steps` spacings beyond the surface.
+    Line {
+        dst: usize,
+        surface: usize,
+        inner: usize,
+        steps: f64,
+    },
+}
+
+impl Fill {
+    /// How `rule` fills `dst` from `src` (a position and a sign; `None`: zero, or the
+    /// held value).
+    fn of(rule: Rule, dst: usize, src: Option<(usize, f64)>) -> Fill {
+        match (rule, src) {
+            (_, Some((src, sign))) => Fill::From {
+                dst,
+                src,
+                len: 1,
+                negate: sign < 0.0,
+            },
+            (Rule::Hold, None) => Fill::Held {
+                dst,
+                from: dst,
+                len: 1,
+            },
+            (_, None) => Fill::Zero { dst, len: 1 },
+        }
+    }
+
+    /// `next` as part of this fill, if it continues it (the next point, from the
+    /// next source): the bottom and top rows are filled a row at a time.
+    fn extend(&mut self, next: Fill) -> bool {
+        match (self, next) {
+            (
+                Fill::From {
+                    dst,
+                    src,
+                    len,
+                    negate,
+                },
+                Fill::From {
+                    dst: d,
+                    src: s,
+                    negate: n,
+                    ..
+                },
+            ) if d == *dst + *len && s == *src + *len && n == *negate => {
+                *len += 1;
+                true
+            }
+            (
+                Fill::Held { dst, from, len },
+                Fill::Held {
+                    dst: d, from: f, ..
+                },
+            ) if d == *dst + *len && f == *from + *len => {
+                *len += 1;
+                true
+            }
+            (Fill::Zero { dst, len }, Fill::Zero { dst: d, .. }) if d == *dst + *len => {
+                *len += 1;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+/// Fills in order, consecutive points of one kind joined (see [`Fill::extend`]).
+fn joined(fills: Vec<Fill>) -> Vec<Fill> {
+    let mut out: Vec<Fill> = Vec::with_capacity(fills.len());
+    for f in fills {
+        if !out.last_mut().is_some_and(|last| last.extend(f)) {
+            out.push(f);
+        }
+    }
+    out
+}
+
+/// The points the rules of one field fill: first the x sides of each interior row
+/// (a rule along x reads only the row it fills, so every row has the same fills,
+/// by column), then the y sides over whole rows (the corners take the y rule applied
+/// to x-filled values).
+#[derive(Clone, Debug)]
+struct Plan {
+    shape: Shape,
+    /// The x sides of one row; indices are array columns.
+    row: Vec<Fill>,
+    /// The y sides; indices are positions in the array.
+    rest: Vec<Fill>,
+}
+
+impl Plan {
+    fn new(shape: Shape, rules: &[Rule; 4]) -> Plan {
+        let Shape {
+            nx, ny, halo: h, ..
+        } = shape;
+        let (hx, hy) = half(shape.location);
+        let col = |i: isize| (i + h) as usize;
+        let mut row = Vec::new();
+        for (side, rule) in [(Side::Left, rules[0]), (Side::Right, rules[1])] {
+            for (i, src) in targets(side, rule, nx, h, hx) {
+                row.push(Fill::of(rule, col(i), src.map(|(s, sign)| (col(s), sign))));
+            }
+        }
+        extrapolate(&mut row, nx, h, [rules[0], rules[1]], &|i| col(i));
+        let mut rest = Vec::new();
+        for (side, rule) in [(Side::Bottom, rules[2]), (Side::Top, rules[3])] {
+            // Row by row (a column's points in the same order), so that a row's
+            // fills join into one.
+            for (j, src) in targets(side, rule, ny, h, hy) {
+                for i in -h..nx + h {
+                    let at = |j| shape.flat((i, j));
+                    rest.push(Fill::of(rule, at(j), src.map(|(s, sign)| (at(s), sign))));
                 }
             }
         }
-        return;
+        for i in -h..nx + h {
+            extrapolate(&mut rest, ny, h, [rules[2], rules[3]], &|j| {
+                shape.flat((i, j))
+            });
+        }
+        Plan {
+            shape,
+            row: joined(row),
+            rest: joined(rest),
+        }
     }
-    for (low, rule) in [(true, rules[2]), (false, rules[3])] {
-        if rule == Rule::Free {
-            for i in -h..nx + h {
-                line(f, ny, low, &|j| (i, j));
+
+    /// Fills the field's points (with `rows`, the x sides too); `held` is the
+    /// captured array of a field with a `Hold` side (same shape).
+    fn run<T: Real>(&self, f: &mut Field<T>, held: Option<&[f64]>, rows: bool) {
+        let a = f
+            .array_mut()
+            .as_slice_mut()
+            .expect("fields are allocated in standard layout");
+        if rows {
+            let stride = (self.shape.nx + 2 * self.shape.halo) as usize;
+            for j in 0..self.shape.ny {
+                let base = self.shape.flat((-self.shape.halo, j));
+                let held = held.map(|h| &h[base..base + stride]);
+                run_fills(&self.row, &mut a[base..base + stride], held);
             }
+        }
+        run_fills(&self.rest, a, held);
+    }
+}
+
+/// Applies fills in order to `a`; `Held` ones take `held[from]` (none: kept).
+fn run_fills<T: Real>(fills: &[Fill], a: &mut [T], held: Option<&[f64]>) {
+    for &fill in fills {
+        match fill {
+            Fill::From {
+                dst,
+                src,
+                len,
+                negate,
+            } => {
+                // One point after the other: a source may be a point filled just before.
+                for k in 0..len {
+                    a[dst + k] = if negate { -a[src + k] } else { a[src + k] };
+                }
+            }
+            Fill::Held { dst, from, len } => {
+                if let Some(held) = held {
+                    for (d, h) in a[dst..dst + len].iter_mut().zip(&held[from..from + len]) {
+                        *d = T::lit(*h);
+                    }
+                }
+            }
+            Fill::Zero { dst, len } => a[dst..dst + len].fill(T::zero()),
+            Fill::Line {
+                dst,
+                surface,
+                inner,
+                steps,
+            } => {
+                let (s, d) = (a[surface], a[surface] - a[inner]);
+                a[dst] = s + d * T::lit(steps);
+            }
+        }
+    }
+}
+
+/// The halo beyond free sides (`rules`: the low and the high side of one line of `n`
+/// points): linear from the free surface (the first or last point, see
+/// [`crate::traction`]) and its inner neighbour; `at` gives a point's position.
+fn extrapolate(
+    fills: &mut Vec<Fill>,
+    n: isize,
+    h: isize,
+    rules: [Rule; 2],
+    at: &dyn Fn(isize) -> usize,
+) {
+    for (low, rule) in [(true, rules[0]), (false, rules[1])] {
+        if rule != Rule::Free {
+            continue;
+        }
+        let (surface, inner) = if low { (0, 1) } else { (n - 1, n - 2) };
+        let halo = if low { -h..0 } else { n..n + h };
+        for k in halo {
+            fills.push(Fill::Line {
+                dst: at(k),
+                surface: at(surface),
+                inner: at(inner),
+                steps: (k - surface).abs() as f64,
+            });
         }
     }
 }
@@ -358,29 +673,6 @@ fn targets(
             out.sort_by_key(|o| if low { -o.0 } else { o.0 });
             out
         }
-    }
-}
-
-fn set<T: Real>(
-    f: &mut Field<T>,
-    rule: Rule,
-    at: (isize, isize),
-    src: Option<((isize, isize), f64)>,
-    held: Option<&ndarray::Array2<f64>>,
-) {
-    let h = f.halo() as isize;
-    match (rule, src) {
-        (_, Some((s, sign))) => {
-            let v = f.get(s.0, s.1);
-            f.set(at.0, at.1, if sign < 0.0 { -v } else { v });
-        }
-        (Rule::Hold, None) => {
-            if let Some(held) = held {
-                let v = held[[(at.1 + h) as usize, (at.0 + h) as usize]];
-                f.set(at.0, at.1, T::lit(v));
-            }
-        }
-        (_, None) => f.set(at.0, at.1, T::zero()),
     }
 }
 

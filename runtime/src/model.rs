@@ -5,6 +5,11 @@ use crate::grid::{Grid, Location};
 use crate::real::Real;
 use crate::traction::FreeSides;
 use ndarray::Array2;
+use std::sync::Arc;
+
+#[cfg(doc)]
+use crate::boundary::Boundaries;
+use crate::boundary::RowFills;
 
 /// What a slot holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -117,7 +122,8 @@ impl ModelInfo {
 ///
 /// The step reads the halos of the current state as they are: fill them (apply the
 /// boundary conditions) before each step. After a step the halos of the evolved
-/// fields are stale.
+/// fields are stale, except for the x sides of a model given row fills
+/// ([`Model::set_row_fills`]).
 pub trait Model<T: Real>: Send + Sync {
     /// What the model file declares.
     fn info(&self) -> &'static ModelInfo;
@@ -148,6 +154,17 @@ pub trait Model<T: Real>: Send + Sync {
     /// zero beyond them (see [`crate::traction`]). A model without a stress has no
     /// such field; scenes refuse `free` for it before this is called.
     fn set_free_sides(&mut self, _field: usize, _sides: FreeSides) {}
+    /// Takes the x sides of the scene's boundary rules ([`Boundaries::attach`]):
+    /// from then on each step applies them to every row of the new state as it
+    /// writes the row, and [`Model::rows_filled`] says so until something writes the
+    /// state. A model that ignores them (the default) has its halos filled by
+    /// [`Boundaries::apply`] alone.
+    fn set_row_fills(&mut self, _fills: Option<Arc<RowFills>>) {}
+    /// The row fills the last step applied to every row of the current state, if
+    /// nothing has written the state since ([`Model::slot_mut`] and the like).
+    fn rows_filled(&self) -> Option<&Arc<RowFills>> {
+        None
+    }
 
     /// The array of the slot with this name (`phi`, `u.x`); `None` if there is no
     /// such slot or this variant does not allocate it.

@@ -960,6 +960,7 @@ impl Scene {
         }
         let mut boundaries = Boundaries::new(rules);
         boundaries.capture(&*model);
+        boundaries.attach(&mut *model);
         boundaries.apply(&mut *model);
         Ok(Setup {
             model,

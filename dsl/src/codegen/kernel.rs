@@ -462,6 +462,27 @@ pub fn sweep_band(
         quote! { free: &[rt::FreeSides], ny: usize, }
     };
     let prime = Literal::isize_unsuffixed(sched.prime as isize);
+    // The x sides of the boundary rules, on each row of the new state as it is
+    // written (rt::boundary::RowFills).
+    let evolved: Vec<usize> = (0..prog.slots.len())
+        .filter(|&k| prog.slots[k].kind != crate::module::SlotKind::Input)
+        .collect();
+    let edge_fills: Vec<TokenStream> = evolved
+        .iter()
+        .map(|&k| {
+            let f = &names.slots[k];
+            let k = Literal::usize_unsuffixed(k);
+            quote! { edges.fill(#k, #j as usize, &mut band.#f[#o..#o + stride]); }
+        })
+        .collect();
+    let edge_doc = format!(
+        " The halo columns of the rows just written, while they are in cache: the x sides of the boundary rules of slots {}.",
+        evolved
+            .iter()
+            .map(|&k| format!("{k} (`{}`)", prog.slots[k].name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     quote! {
         /// The row buffers of one band. The model keeps one set per band from step
         /// to step, so the time loop allocates nothing.
@@ -481,7 +502,7 @@ pub fn sweep_band(
         /// Sweeps one band of rows: each clock tick runs the stages for the rows
         /// their buffers need next, then the update loop for row `j`.
         #[allow(clippy::too_many_arguments)]
-        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, rings: &mut Rings<T>, mut band: Band<'_, T>) {
+        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, edges: Option<&rt::boundary::RowFills>, rings: &mut Rings<T>, mut band: Band<'_, T>) {
             let j0 = band.j0 as isize;
             let j1 = band.j1 as isize;
             let Rings { #(#ring_names,)* .. } = rings;
@@ -490,6 +511,12 @@ pub fn sweep_band(
                 if #j >= j0 {
                     let #o = (#j - j0) as usize * stride;
                     update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
+                    #[doc = #edge_doc]
+                    {
+                        if let Some(edges) = edges {
+                            #(#edge_fills)*
+                        }
+                    }
                 }
             }
         }

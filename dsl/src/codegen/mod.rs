@@ -317,6 +317,11 @@ pub fn generate(
                 next: Next<T>,
                 /// Row buffers, one set per band, kept from step to step.
                 rings: Vec<Rings<T>>,
+                /// The x sides of the boundary rules, applied by the step to each
+                /// row it writes (`rt::Model::set_row_fills`).
+                edges: Option<std::sync::Arc<rt::boundary::RowFills>>,
+                /// The last step applied `edges` and nothing has written the state since.
+                edges_done: bool,
             }
 
             impl #decl #type_name #ty {
@@ -336,6 +341,8 @@ pub fn generate(
                         now: State { #(#slot_fields: #allocs,)* },
                         next: Next { #(#evolved_fields: #next_allocs,)* },
                         rings: Vec::new(),
+                        edges: None,
+                        edges_done: false,
                     }
                 }
 
@@ -346,6 +353,7 @@ pub fn generate(
 
                 /// The current state, to set initial conditions or edit fields between steps.
                 pub fn state_mut(&mut self) -> &mut State<T> {
+                    self.edges_done = false;
                     &mut self.now
                 }
 
@@ -364,6 +372,7 @@ pub fn generate(
                     }
                     let now = &self.now;
                     #free_let
+                    let edges = self.edges.as_deref();
                     self.rings[..n_bands]
                         .par_iter_mut()
                         #(.zip(rt::bands::par_bands(&mut self.next.#evolved_fields, rows)))*
@@ -374,9 +383,10 @@ pub fn generate(
                                 j1: ((b + 1) * rows).min(ny),
                                 #(#evolved_fields,)*
                             };
-                            sweep_band #args(now, &inv, #free_arg nx, stride, rings, band)
+                            sweep_band #args(now, &inv, #free_arg nx, stride, edges, rings, band)
                         });
                     #(std::mem::swap(&mut self.now.#evolved_fields, &mut self.next.#evolved_fields);)*
+                    self.edges_done = self.edges.is_some();
                 }
             }
 
@@ -404,6 +414,7 @@ pub fn generate(
                     f.is_allocated().then_some(f)
                 }
                 fn slot_mut(&mut self, index: usize) -> Option<&mut rt::Field<T>> {
+                    self.edges_done = false;
                     let f = match index {
                         #(#slot_indices => &mut self.now.#slot_fields,)*
                         _ => return None,
@@ -412,6 +423,13 @@ pub fn generate(
                 }
                 fn step(&mut self, t: f64, dt: f64) {
                     self.advance(t, dt)
+                }
+                fn set_row_fills(&mut self, fills: Option<std::sync::Arc<rt::boundary::RowFills>>) {
+                    self.edges = fills;
+                    self.edges_done = false;
+                }
+                fn rows_filled(&self) -> Option<&std::sync::Arc<rt::boundary::RowFills>> {
+                    if self.edges_done { self.edges.as_ref() } else { None }
                 }
                 #free_methods
                 fn derived(&self, index: usize, t: f64) -> rt::ndarray::Array2<T> {

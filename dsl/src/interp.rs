@@ -11,8 +11,8 @@
 //!   forward Euler: `u_new = u + dt * v`, `v_new = v + dt * a(old)`;
 //! - then `hold until T` (wherever it is written) keeps the old value and velocity
 //!   while `t < T`; then the other constraints in file order: `irreversible below c`
-//!   takes `min(new, old)` where `old < c`; `clamp [lo, hi]` takes
-//!   `min(max(new, lo), hi)`.
+//!   takes `old` where `old < c` and `new > old`; `clamp [lo, hi]` takes `lo` where
+//!   `new < lo` and `hi` where `new > hi` (comparisons: a NaN stays NaN).
 
 use crate::expr::Node;
 use crate::module::Integrator;
@@ -219,14 +219,20 @@ impl<'p> Interpreter<'p> {
                                 match con.kind {
                                     Constraint::HoldUntil { .. } => {}
                                     Constraint::Irreversible { below } => {
-                                        if x < self.eval(below, 0, 0, &point) {
-                                            xn = xn.min(x);
+                                        // As the generated code: a NaN stays NaN.
+                                        if x < self.eval(below, 0, 0, &point) && xn > x {
+                                            xn = x;
                                         }
                                     }
                                     Constraint::Clamp { lo, hi } => {
-                                        xn = xn
-                                            .max(self.eval(lo, 0, 0, &point))
-                                            .min(self.eval(hi, 0, 0, &point));
+                                        let lo = self.eval(lo, 0, 0, &point);
+                                        let hi = self.eval(hi, 0, 0, &point);
+                                        if xn < lo {
+                                            xn = lo;
+                                        }
+                                        if xn > hi {
+                                            xn = hi;
+                                        }
                                     }
                                 }
                             }

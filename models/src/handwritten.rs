@@ -341,12 +341,19 @@ impl HandFracture {
                 if held {
                     new = ph;
                 }
-                if ph < p.phi_heal {
-                    new = new.min(ph);
+                // Comparisons, not min/max: a NaN stays NaN, for the run to report.
+                if ph < p.phi_heal && new > ph {
+                    new = ph;
                 }
                 // 0 <= phi <= 1 (chapter 2), with the `bounded` switch
                 if bounded {
-                    new = new.max(0.0).min(1.0);
+                    new = if new < 0.0 {
+                        0.0
+                    } else if new > 1.0 {
+                        1.0
+                    } else {
+                        new
+                    };
                 }
                 ophi[c] = new;
             }

@@ -168,12 +168,20 @@ impl Model<f64> for NaiveFracture {
             phi_new.assign(&ph);
         }
         ndarray::Zip::from(&mut phi_new).and(&ph).for_each(|n, &o| {
-            if o < phi_heal {
-                *n = n.min(o);
+            if o < phi_heal && *n > o {
+                *n = o;
             }
         });
         if self.switches[2] {
-            phi_new.mapv_inplace(|v| v.max(0.0).min(1.0));
+            phi_new.mapv_inplace(|v| {
+                if v < 0.0 {
+                    0.0
+                } else if v > 1.0 {
+                    1.0
+                } else {
+                    v
+                }
+            });
         }
         let f = &mut self.fields;
         f[0].array_mut().slice_mut(interior).assign(&ux_new);

@@ -207,14 +207,20 @@ pub fn update_row(
                             Some(gd) => quote! { #gd && #x < #b },
                             None => quote! { #x < #b },
                         };
-                        quote! { if #cond { #x_new = #x_new.min(#x); } }
+                        // Comparisons, not `min`/`max`: a NaN stays NaN (and the run's
+                        // finiteness check reports it) instead of being clamped away.
+                        quote! { if #cond && #x_new > #x { #x_new = #x; } }
                     }
                     Constraint::Clamp { lo, hi } => {
                         let lo = em.value(lo, 0, 0);
                         let hi = em.value(hi, 0, 0);
+                        let clamp = quote! {
+                            if #x_new < #lo { #x_new = #lo; }
+                            if #x_new > #hi { #x_new = #hi; }
+                        };
                         match &guard {
-                            Some(gd) => quote! { if #gd { #x_new = #x_new.max(#lo).min(#hi); } },
-                            None => quote! { #x_new = #x_new.max(#lo).min(#hi); },
+                            Some(gd) => quote! { if #gd { #clamp } },
+                            None => clamp,
                         }
                     }
                 };

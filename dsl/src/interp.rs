@@ -51,7 +51,68 @@ struct Point<'a> {
     slots: &'a [Array2<f64>],
     shape: Shape,
     t: f64,
-    cache: RefCell<HashMap<(u32, isize, isize), f64>>,
+    cache: RefCell<Cache>,
+}
+
+impl<'a> Point<'a> {
+    fn new(slots: &'a [Array2<f64>], shape: Shape, t: f64, intermediates: usize) -> Self {
+        Point {
+            slots,
+            shape,
+            t,
+            cache: RefCell::new(Cache::new(shape, intermediates)),
+        }
+    }
+}
+
+/// Intermediates already evaluated, by (intermediate, i, j): an array over the
+/// interior and halo (where every evaluation falls in a model the halo was computed
+/// for; a hash map beyond). A hash map alone made the stability estimate, which
+/// evaluates the rates some hundred times on a patch, take seconds.
+struct Cache {
+    /// Points per row, halo included.
+    width: isize,
+    /// Points per intermediate, halo included.
+    plane: usize,
+    halo: isize,
+    values: Vec<Option<f64>>,
+    beyond: HashMap<(u32, isize, isize), f64>,
+}
+
+impl Cache {
+    fn new(shape: Shape, intermediates: usize) -> Cache {
+        let width = shape.nx + 2 * shape.halo;
+        let plane = width * (shape.ny + 2 * shape.halo);
+        Cache {
+            width: width as isize,
+            plane,
+            halo: shape.halo as isize,
+            values: vec![None; plane * intermediates],
+            beyond: HashMap::new(),
+        }
+    }
+
+    fn index(&self, (k, i, j): (u32, isize, isize)) -> Option<usize> {
+        let (c, r) = (i + self.halo, j + self.halo);
+        let inside = c >= 0 && c < self.width && r >= 0 && ((r * self.width) as usize) < self.plane;
+        inside.then(|| k as usize * self.plane + (r * self.width + c) as usize)
+    }
+
+    fn get(&self, key: (u32, isize, isize)) -> Option<f64> {
+        match self.index(key) {
+            Some(at) => self.values[at],
+            None => self.beyond.get(&key).copied(),
+        }
+    }
+
+    fn insert(&mut self, key: (u32, isize, isize), v: f64) {
+        match self.index(key) {
+            Some(at) => self.values[at] = Some(v),
+            None => {
+                self.beyond.insert(key, v);
+            }
+        }
+    }
 }
 
 impl<'p> Interpreter<'p> {
@@ -105,8 +166,8 @@ impl<'p> Interpreter<'p> {
             }
             Node::Leaf(Access::Inter { id: k, di, dj }) => {
                 let key = (*k, i + *di as isize, j + *dj as isize);
-                if let Some(v) = p.cache.borrow().get(&key) {
-                    return *v;
+                if let Some(v) = p.cache.borrow().get(key) {
+                    return v;
                 }
                 let inter = &self.prog.intermediates[*k as usize];
                 let v = if self.beyond_free(inter, key.1, key.2, p.shape) {
@@ -151,12 +212,7 @@ impl<'p> Interpreter<'p> {
     /// integrator, no constraint. Returned as `(slot, values [j, i])` in update
     /// order. Stability analysis linearises these.
     pub fn rates(&self, slots: &[Array2<f64>], shape: Shape, t: f64) -> Vec<(u32, Array2<f64>)> {
-        let point = Point {
-            slots,
-            shape,
-            t,
-            cache: RefCell::new(HashMap::new()),
-        };
+        let point = Point::new(slots, shape, t, self.prog.intermediates.len());
         let mut out = Vec::new();
         for u in &self.prog.updates {
             for (k, &rate) in u.rates.iter().enumerate() {
@@ -175,12 +231,7 @@ impl<'p> Interpreter<'p> {
         let h = shape.halo;
         let mut new_values: Vec<(u32, Array2<f64>)> = Vec::new();
         {
-            let point = Point {
-                slots,
-                shape,
-                t,
-                cache: RefCell::new(HashMap::new()),
-            };
+            let point = Point::new(slots, shape, t, self.prog.intermediates.len());
             for u in &self.prog.updates {
                 let held = u.constraints.iter().any(|c| {
                     c.guard.is_none_or(|g| g.holds(&self.switches))
@@ -262,12 +313,7 @@ impl<'p> Interpreter<'p> {
         inter: usize,
         t: f64,
     ) -> Array2<f64> {
-        let point = Point {
-            slots,
-            shape,
-            t,
-            cache: RefCell::new(HashMap::new()),
-        };
+        let point = Point::new(slots, shape, t, self.prog.intermediates.len());
         let it = &self.prog.intermediates[inter];
         Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
             if self.beyond_free(it, i as isize, j as isize, shape) {

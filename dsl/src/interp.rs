@@ -18,7 +18,7 @@ use crate::expr::Node;
 use crate::module::Integrator;
 use crate::stencil::{Access, Constraint, Program, StId};
 use ndarray::Array2;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 
 /// Evaluates a program's step with given parameters, spacing and switches.
@@ -52,15 +52,21 @@ struct Point<'a> {
     shape: Shape,
     t: f64,
     cache: RefCell<Cache>,
+    /// Per node: its value at the point last evaluated there. The expressions are
+    /// DAGs (shared subexpressions are one node), which a tree walk would evaluate
+    /// once per path; a node's value at a point is the same every time, so this only
+    /// saves work.
+    memo: Vec<Cell<Option<(isize, isize, f64)>>>,
 }
 
 impl<'a> Point<'a> {
-    fn new(slots: &'a [Array2<f64>], shape: Shape, t: f64, intermediates: usize) -> Self {
+    fn new(slots: &'a [Array2<f64>], shape: Shape, t: f64, prog: &Program) -> Self {
         Point {
             slots,
             shape,
             t,
-            cache: RefCell::new(Cache::new(shape, intermediates)),
+            cache: RefCell::new(Cache::new(shape, prog.intermediates.len())),
+            memo: vec![Cell::new(None); prog.arena.len()],
         }
     }
 }
@@ -128,6 +134,18 @@ impl<'p> Interpreter<'p> {
     }
 
     fn eval(&self, id: StId, i: isize, j: isize, p: &Point) -> f64 {
+        let memo = &p.memo[id.index()];
+        if let Some((mi, mj, v)) = memo.get()
+            && (mi, mj) == (i, j)
+        {
+            return v;
+        }
+        let v = self.eval_node(id, i, j, p);
+        memo.set(Some((i, j, v)));
+        v
+    }
+
+    fn eval_node(&self, id: StId, i: isize, j: isize, p: &Point) -> f64 {
         let arena = &self.prog.arena;
         match arena.node(id) {
             Node::Num(n) => n.0,
@@ -212,10 +230,25 @@ impl<'p> Interpreter<'p> {
     /// integrator, no constraint. Returned as `(slot, values [j, i])` in update
     /// order. Stability analysis linearises these.
     pub fn rates(&self, slots: &[Array2<f64>], shape: Shape, t: f64) -> Vec<(u32, Array2<f64>)> {
-        let point = Point::new(slots, shape, t, self.prog.intermediates.len());
+        self.rates_of(slots, shape, t, &|_| true)
+    }
+
+    /// [`Interpreter::rates`] of the state slots `wanted` accepts only (the others
+    /// are not evaluated).
+    pub fn rates_of(
+        &self,
+        slots: &[Array2<f64>],
+        shape: Shape,
+        t: f64,
+        wanted: &dyn Fn(u32) -> bool,
+    ) -> Vec<(u32, Array2<f64>)> {
+        let point = Point::new(slots, shape, t, self.prog);
         let mut out = Vec::new();
         for u in &self.prog.updates {
             for (k, &rate) in u.rates.iter().enumerate() {
+                if !wanted(u.slots[k]) {
+                    continue;
+                }
                 let a = Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
                     self.eval(rate, i as isize, j as isize, &point)
                 });
@@ -231,7 +264,7 @@ impl<'p> Interpreter<'p> {
         let h = shape.halo;
         let mut new_values: Vec<(u32, Array2<f64>)> = Vec::new();
         {
-            let point = Point::new(slots, shape, t, self.prog.intermediates.len());
+            let point = Point::new(slots, shape, t, self.prog);
             for u in &self.prog.updates {
                 let held = u.constraints.iter().any(|c| {
                     c.guard.is_none_or(|g| g.holds(&self.switches))
@@ -313,7 +346,7 @@ impl<'p> Interpreter<'p> {
         inter: usize,
         t: f64,
     ) -> Array2<f64> {
-        let point = Point::new(slots, shape, t, self.prog.intermediates.len());
+        let point = Point::new(slots, shape, t, self.prog);
         let it = &self.prog.intermediates[inter];
         Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
             if self.beyond_free(it, i as isize, j as isize, shape) {

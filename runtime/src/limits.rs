@@ -191,9 +191,8 @@ fn rates(
     slots: &[u32],
 ) -> Vec<f64> {
     interp
-        .rates(state, shape, t)
+        .rates_of(state, shape, t, &|s| slots.contains(&s))
         .into_iter()
-        .filter(|(s, _)| slots.contains(s))
         .flat_map(|(_, a)| a.into_iter())
         .collect()
 }

@@ -17,6 +17,7 @@ use crate::field::Field;
 use crate::grid::{Grid, Location};
 use crate::model::Model;
 use crate::real::Real;
+use std::borrow::Cow;
 use std::fmt;
 use std::sync::{Arc, OnceLock};
 
@@ -234,25 +235,17 @@ impl Boundaries {
             if !f.is_allocated() {
                 continue;
             }
-            let shape = Shape::of(f, &grid);
             let held = self.held[k].as_ref().and_then(|h| h.as_slice());
-            let cached;
-            let plan = match self.plans[k].get_or_init(|| Plan::new(shape, &self.rules[k])) {
-                p if p.shape == shape => p,
-                _ => {
-                    cached = Plan::new(shape, &self.rules[k]);
-                    &cached
-                }
-            };
-            plan.run(f, held, !rows_done);
+            self.plan(k, Shape::of(f, &grid)).run(f, held, !rows_done);
         }
     }
 
-    /// The plan of slot `k` for a field of this shape.
-    fn plan(&self, k: usize, shape: Shape) -> Plan {
+    /// The plan of slot `k` for a field of this shape: the kept one, or a new one
+    /// for a field of another shape.
+    fn plan(&self, k: usize, shape: Shape) -> Cow<'_, Plan> {
         match self.plans[k].get_or_init(|| Plan::new(shape, &self.rules[k])) {
-            p if p.shape == shape => p.clone(),
-            _ => Plan::new(shape, &self.rules[k]),
+            p if p.shape == shape => Cow::Borrowed(p),
+            _ => Cow::Owned(Plan::new(shape, &self.rules[k])),
         }
     }
 }
@@ -298,8 +291,16 @@ struct RowPlan {
 
 impl RowPlan {
     fn new(plan: &Plan, held: Option<&[f64]>) -> RowPlan {
-        let stride = (plan.shape.nx + 2 * plan.shape.halo) as usize;
         let mut fills = plan.row.clone();
+        let Some(held) = held else {
+            // Nothing captured: held points keep their values, as in a whole fill.
+            fills.retain(|f| !matches!(f, Fill::Held { .. }));
+            return RowPlan {
+                fills,
+                held: Vec::new(),
+                per_row: 0,
+            };
+        };
         let mut columns = Vec::new();
         for f in &mut fills {
             if let Fill::Held { from, len, .. } = f {
@@ -311,16 +312,7 @@ impl RowPlan {
         let mut values = Vec::with_capacity(columns.len() * plan.shape.ny as usize);
         for j in 0..plan.shape.ny {
             let base = plan.shape.flat((-plan.shape.halo, j));
-            for &c in &columns {
-                // Without a captured state a held point keeps its value: the fill
-                // is dropped below.
-                values.push(held.map_or(f64::NAN, |h| h[base..base + stride][c]));
-            }
-        }
-        if held.is_none() {
-            fills.retain(|f| !matches!(f, Fill::Held { .. }));
-            values.clear();
-            columns.clear();
+            values.extend(columns.iter().map(|&c| held[base + c]));
         }
         RowPlan {
             fills,

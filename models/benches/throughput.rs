@@ -13,6 +13,10 @@
 //! chapter-3 step must read `ux uy vx vy phi` and write them once, 80 bytes per
 //! cell-update in f64 (40 in f32); the triad `a = b + s c` over arrays as large as
 //! the state gives the bandwidth.
+//!
+//! `SIZES=200x100,1600x800` replaces the two grid sizes; `WARM=N` the steps taken
+//! before timing; `FTZ=1` flushes subnormals to zero in the timed threads, as
+//! `stagger run` does (the table is timed with IEEE subnormals unless set).
 
 use rayon::prelude::*;
 use stagger_models::{fracture, fracture_recompute, handwritten, naive};
@@ -177,22 +181,37 @@ fn main() {
     let mut rows = Vec::new();
     let mut roof = Vec::new();
     // `subnormal` alone runs only the early-state comparison at the end.
-    let sizes: &[(usize, usize)] = if filter.iter().all(|f| f == "subnormal") && !filter.is_empty()
-    {
-        &[]
-    } else {
-        &[(400, 200), (800, 400)]
-    };
-    for &(nx, ny) in sizes {
+    let sizes: Vec<(usize, usize)> =
+        if filter.iter().all(|f| f == "subnormal") && !filter.is_empty() {
+            Vec::new()
+        } else if let Ok(list) = std::env::var("SIZES") {
+            list.split(',')
+                .map(|s| {
+                    let size = s
+                        .split_once('x')
+                        .and_then(|(x, y)| Some((x.trim().parse().ok()?, y.trim().parse().ok()?)));
+                    size.unwrap_or_else(|| {
+                        eprintln!("SIZES: `{s}` is not NXxNY (SIZES=400x200,800x400)");
+                        std::process::exit(2)
+                    })
+                })
+                .collect()
+        } else {
+            vec![(400, 200), (800, 400)]
+        };
+    for &(nx, ny) in &sizes {
         let s = scene(nx, ny);
         let state = warm(&s);
         let cells = nx * ny;
         let reps = if cells > 100_000 { 40 } else { 80 };
         for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let mut pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
+            if std::env::var_os("FTZ").is_some() {
+                pool = pool.start_handler(|_| {
+                    stagger_runtime::subnormal::flush_to_zero();
+                });
+            }
+            let pool = pool.build().unwrap();
             pool.install(|| {
                 // Every kernel of this size and thread count, set up on the same
                 // state, then timed in rounds: each round runs a few steps of each

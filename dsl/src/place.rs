@@ -133,19 +133,33 @@ impl<'m> Placer<'m> {
             }
             let mut constraints = Vec::new();
             for c in &u.constraints {
-                let inv = |p: &mut Self, id: SymId| p.place(id, loc, 0, 0);
+                // A bound is placed where the update is; one that cannot be is an
+                // error (it used to drop the constraint without a word).
+                let bound = |p: &mut Self, id: SymId| {
+                    p.place(id, loc, 0, 0).map_err(|d| {
+                        let d = if d.span.start >= c.span.start && d.span.end <= c.span.end {
+                            d
+                        } else {
+                            d.note(
+                                c.span,
+                                format!("while placing this bound at {}", loc.keyword()),
+                            )
+                        };
+                        p.errors.push(d);
+                    })
+                };
                 let kind = match &c.kind {
-                    ConstraintDef::Clamp { lo, hi } => match (inv(self, *lo), inv(self, *hi)) {
+                    ConstraintDef::Clamp { lo, hi } => match (bound(self, *lo), bound(self, *hi)) {
                         (Ok(lo), Ok(hi)) => Constraint::Clamp { lo, hi },
                         _ => continue,
                     },
-                    ConstraintDef::Irreversible { below } => match inv(self, *below) {
+                    ConstraintDef::Irreversible { below } => match bound(self, *below) {
                         Ok(below) => Constraint::Irreversible { below },
-                        Err(_) => continue,
+                        Err(()) => continue,
                     },
-                    ConstraintDef::HoldUntil { time } => match inv(self, *time) {
+                    ConstraintDef::HoldUntil { time } => match bound(self, *time) {
                         Ok(time) => Constraint::HoldUntil { time },
-                        Err(_) => continue,
+                        Err(()) => continue,
                     },
                 };
                 constraints.push(PlacedConstraint {

@@ -1,8 +1,9 @@
 //! Nothing a run computed is lost, and results do not depend on how it ran:
 //! a run killed with SIGKILL and resumed from its checkpoint ends bitwise equal to
 //! an uninterrupted one; a damaged checkpoint is skipped for the one before it;
-//! one and two threads give identical fields; the watchdog stops a run whose
-//! phase field leaves its band and writes the last good state.
+//! one and two threads give identical fields (and `stagger compare` says so); the
+//! watchdog stops a run whose phase field leaves its band and writes the last
+//! good state.
 
 mod common;
 
@@ -202,6 +203,31 @@ fn one_and_two_threads_give_bitwise_equal_results() {
     run(&scene, &one, "1");
     run(&scene, &two, "2");
     same(&results(&one), &results(&two), "1 thread against 2");
+    // `stagger compare` says the same from the checkpoints (every slot, halos
+    // included), and refuses two checkpoints of one run at different steps.
+    let o = stagger(&["compare", one.to_str().unwrap(), two.to_str().unwrap()]);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "compare:\n{report}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        report.contains("agree: every array holds the same values"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| v.y |"),
+        "every slot is compared:\n{report}"
+    );
+    let ckpts = checkpoints(&one);
+    assert!(ckpts.len() >= 2, "{ckpts:?}");
+    let (older, newer) = (&ckpts[ckpts.len() - 2], &ckpts[ckpts.len() - 1]);
+    let o = stagger(&["compare", older.to_str().unwrap(), newer.to_str().unwrap()]);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "compare:\n{report}");
+    assert!(report.contains("differ: not at the same step"), "{report}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

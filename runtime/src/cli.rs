@@ -142,6 +142,18 @@ enum Command {
         #[arg(long, default_value = "fused")]
         schedule: String,
     },
+    /// Compares two runs: the newest whole checkpoint of each folder (or the
+    /// checkpoint files named), array by array, and their tip records. Exit code
+    /// 0 when every array is within `--max-rel` (default: equal values), 1 when
+    /// not, 2 when a checkpoint cannot be read.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Largest difference allowed in an array, relative to its largest
+        /// magnitude in A (0: every value equal, NaN equal to NaN).
+        #[arg(long, default_value_t = 0.0)]
+        max_rel: f64,
+    },
     /// Lists the shipped scenes, each with its description.
     Scenes,
     /// Prints what a model declares, or its stencil IR.
@@ -325,6 +337,22 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             rust,
             schedule,
         } => inspect(&model, !rust, !ir, &schedule),
+        Command::Compare { a, b, max_rel } => {
+            if max_rel.is_nan() || max_rel < 0.0 {
+                eprintln!("error: --max-rel must be a number >= 0, not {max_rel}");
+                return 2;
+            }
+            let (a, b) = match (crate::compare::load(&a), crate::compare::load(&b)) {
+                (Ok(a), Ok(b)) => (a, b),
+                (Err(e), _) | (_, Err(e)) => {
+                    eprintln!("error: {e}");
+                    return 2;
+                }
+            };
+            let c = crate::compare::compare(a, b);
+            print!("{}", c.report(max_rel));
+            if c.agrees(max_rel) { 0 } else { 1 }
+        }
         Command::Scenes => list_scenes(default_scene.parent().unwrap_or(std::path::Path::new("."))),
         Command::Describe { model, ir } => {
             let Some(entry) = models.iter().find(|m| m.info.name == model) else {

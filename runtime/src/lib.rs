@@ -29,6 +29,7 @@ pub use ndarray;
 pub use rayon;
 pub mod checkpoint;
 pub mod cli;
+pub mod compare;
 pub mod expression;
 pub mod limits;
 pub mod output;

@@ -119,14 +119,11 @@ impl<'m> Placer<'m> {
                 match self.place(r, loc, 0, 0) {
                     Ok(id) => rates.push(id),
                     Err(d) => {
-                        let d = if d.span.start >= u.span.start && d.span.end <= u.span.end {
-                            d
-                        } else {
-                            d.note(
-                                u.span,
-                                format!("while placing this update at {}", loc.keyword()),
-                            )
-                        };
+                        let d = noted(
+                            d,
+                            u.span,
+                            format!("while placing this update at {}", loc.keyword()),
+                        );
                         self.errors.push(d);
                     }
                 }
@@ -134,17 +131,14 @@ impl<'m> Placer<'m> {
             let mut constraints = Vec::new();
             for c in &u.constraints {
                 // A bound is placed where the update is; one that cannot be is an
-                // error (it used to drop the constraint without a word).
+                // error at the bound (a constraint must never vanish quietly).
                 let bound = |p: &mut Self, id: SymId| {
                     p.place(id, loc, 0, 0).map_err(|d| {
-                        let d = if d.span.start >= c.span.start && d.span.end <= c.span.end {
-                            d
-                        } else {
-                            d.note(
-                                c.span,
-                                format!("while placing this bound at {}", loc.keyword()),
-                            )
-                        };
+                        let d = noted(
+                            d,
+                            c.span,
+                            format!("while placing this bound at {}", loc.keyword()),
+                        );
                         p.errors.push(d);
                     })
                 };
@@ -712,5 +706,14 @@ impl<'m> Placer<'m> {
             return arena.mul(a, r);
         }
         self.prog.arena.div(a, b)
+    }
+}
+
+/// `d`, with a note pointing at `span` unless `d` already points inside it.
+fn noted(d: Diagnostic, span: Span, note: String) -> Diagnostic {
+    if d.span.start >= span.start && d.span.end <= span.end {
+        d
+    } else {
+        d.note(span, note)
     }
 }

@@ -20,9 +20,14 @@ for r in $(seq "$rounds"); do
   for swap in 0 1; do
     if [ "$swap" = 0 ]; then ca=0; cb=1; else ca=1; cb=0; fi
     rm -rf out/pair/a out/pair/b
-    taskset -c $ca "$A" run "$scene" --t-end "$t_end" --threads 1 --quiet --out out/pair/a "$@" > /dev/null 2>&1 &
-    taskset -c $cb "$B" run "$scene" --t-end "$t_end" --threads 1 --quiet --out out/pair/b "$@" > /dev/null 2>&1 &
-    wait
+    taskset -c $ca "$A" run "$scene" --t-end "$t_end" --threads 1 --quiet --out out/pair/a "$@" > /dev/null 2> out/pair/a.log &
+    pa=$!
+    taskset -c $cb "$B" run "$scene" --t-end "$t_end" --threads 1 --quiet --out out/pair/b "$@" > /dev/null 2> out/pair/b.log &
+    pb=$!
+    if ! wait $pa || ! wait $pb; then
+      echo "a run failed: see out/pair/a.log and out/pair/b.log" >&2
+      exit 1
+    fi
     echo "$(rate out/pair/a) $(rate out/pair/b)"
   done
 done | python3 -c '

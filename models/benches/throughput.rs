@@ -51,10 +51,13 @@ fn setup<T: Real>(s: &Scene, build: Build<T>) -> Setup<T> {
 /// f64 at 400 x 200; from 20 000 steps in, 1.40x (the waves have crossed the
 /// plate). The developed state is the one a run spends its time in.
 fn warm(s: &Scene) -> Vec<Option<stagger_runtime::Field<f64>>> {
-    let warm: usize = std::env::var("WARM")
-        .ok()
-        .and_then(|w| w.parse().ok())
-        .unwrap_or(20_000);
+    let warm: usize = match std::env::var("WARM") {
+        Err(_) => 20_000,
+        Ok(w) => w.trim().parse().unwrap_or_else(|_| {
+            eprintln!("WARM: `{w}` is not a number of steps");
+            std::process::exit(2)
+        }),
+    };
     state_after(s, warm)
 }
 
@@ -206,7 +209,7 @@ fn main() {
         let reps = if cells > 100_000 { 40 } else { 80 };
         for threads in [1, 2] {
             let mut pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
-            if std::env::var_os("FTZ").is_some() {
+            if std::env::var("FTZ").is_ok_and(|v| v == "1") {
                 pool = pool.start_handler(|_| {
                     stagger_runtime::subnormal::flush_to_zero();
                 });

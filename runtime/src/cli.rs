@@ -143,14 +143,16 @@ enum Command {
         schedule: String,
     },
     /// Compares two runs: the newest whole checkpoint of each folder (or the
-    /// checkpoint files named), array by array, and their tip records. Exit code
-    /// 0 when every array is within `--max-rel` (default: equal values), 1 when
-    /// not, 2 when a checkpoint cannot be read.
+    /// checkpoint files named), array by array, and their tip records (reported,
+    /// not judged). Exit code 0 when both hold the same slots and shapes at the
+    /// same step, time and window shift and every array is within `--max-rel`
+    /// (default: equal values); 1 when not; 2 when a checkpoint cannot be read.
     Compare {
         a: PathBuf,
         b: PathBuf,
-        /// Largest difference allowed in an array, relative to its largest
-        /// magnitude in A (0: every value equal, NaN equal to NaN).
+        /// Largest difference allowed in an array, relative to its largest finite
+        /// magnitude in A (where A's array is all zero: the difference itself);
+        /// 0 asks for every value equal, NaN equal to NaN.
         #[arg(long, default_value_t = 0.0)]
         max_rel: f64,
     },
@@ -338,16 +340,24 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             schedule,
         } => inspect(&model, !rust, !ir, &schedule),
         Command::Compare { a, b, max_rel } => {
-            if max_rel.is_nan() || max_rel < 0.0 {
-                eprintln!("error: --max-rel must be a number >= 0, not {max_rel}");
+            if !max_rel.is_finite() || max_rel < 0.0 {
+                eprintln!("error: --max-rel must be a finite number >= 0, not {max_rel}");
                 return 2;
             }
-            let (a, b) = match (crate::compare::load(&a), crate::compare::load(&b)) {
-                (Ok(a), Ok(b)) => (a, b),
-                (Err(e), _) | (_, Err(e)) => {
-                    eprintln!("error: {e}");
-                    return 2;
+            let mut read = Vec::new();
+            for path in [&a, &b] {
+                match crate::compare::load(path) {
+                    Ok((c, skipped)) => {
+                        for s in skipped {
+                            eprintln!("warning: {s}");
+                        }
+                        read.push(c);
+                    }
+                    Err(e) => eprintln!("error: {e}"),
                 }
+            }
+            let Ok([a, b]) = <[_; 2]>::try_from(read) else {
+                return 2;
             };
             let c = crate::compare::compare(a, b);
             print!("{}", c.report(max_rel));

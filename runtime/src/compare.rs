@@ -9,8 +9,11 @@
 //! seconds the run took), so comparing them needs their arrays read back.
 //!
 //! The verdict: every array within `max_rel` (the largest difference relative to
-//! the largest magnitude of A's array; 0, the default, asks for equal values,
-//! NaN equal to NaN), and the same steps, time and window shifts.
+//! the largest finite magnitude of A's array, which makes A the reference; where
+//! A's array is all zero, the difference itself; 0, the default, asks for equal
+//! values, NaN equal to NaN), the same slots and shapes, and the same step, time
+//! and window shift. The tip records are reported, not judged: they follow from
+//! the arrays.
 
 use crate::checkpoint::{self, Checkpoint};
 use std::fmt::Write as _;
@@ -63,15 +66,30 @@ pub struct Comparison {
     pub tips: TipDiff,
 }
 
-/// The checkpoint to compare for `path`: the file itself, or the newest whole
-/// checkpoint in the folder.
-pub fn load(path: &Path) -> Result<Checkpoint, String> {
+/// The checkpoint to compare for `path` (the file itself, or the newest whole
+/// checkpoint in the folder) and a note for each newer one in the folder that
+/// did not read back (the caller warns: the comparison is then of an older step).
+pub fn load(path: &Path) -> Result<(Checkpoint, Vec<String>), String> {
     if path.is_dir() {
-        checkpoint::latest(path).map(|(c, _)| c)
+        checkpoint::latest(path)
     } else {
         let bytes =
             std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         checkpoint::decode(path, &bytes)
+            .map(|c| (c, Vec::new()))
+            .map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// How far apart two values are: 0 when equal (NaN equal to NaN), infinite when
+/// exactly one is NaN (or they are opposite infinities), `|x - y|` otherwise.
+pub fn value_difference(x: f64, y: f64) -> f64 {
+    if x == y || (x.is_nan() && y.is_nan()) {
+        0.0
+    } else if (x - y).is_nan() {
+        f64::INFINITY
+    } else {
+        (x - y).abs()
     }
 }
 
@@ -123,14 +141,10 @@ fn array_diff(slot: &str, shape: (usize, usize), a: &[f64], b: &[f64]) -> ArrayD
         if x.is_finite() {
             scale = scale.max(x.abs());
         }
-        let d = if x == y || (x.is_nan() && y.is_nan()) {
+        let d = value_difference(x, y);
+        if d == 0.0 {
             equal += 1;
-            0.0
-        } else if x.is_nan() || y.is_nan() {
-            f64::INFINITY
-        } else {
-            (x - y).abs()
-        };
+        }
         if d > max_abs {
             max_abs = d;
             worst = k;
@@ -174,7 +188,10 @@ fn tip_diff(a: &[(f64, crate::tip::Tip)], b: &[(f64, crate::tip::Tip)]) -> TipDi
             continue;
         }
         d.common += 1;
-        let (dx, dy) = ((ta.x - tip_b.x).abs(), (ta.y - tip_b.y).abs());
+        let (dx, dy) = (
+            value_difference(ta.x, tip_b.x),
+            value_difference(ta.y, tip_b.y),
+        );
         d.max_dx = d.max_dx.max(dx);
         d.max_dy = d.max_dy.max(dy);
         if d.first_apart.is_none() && (dx > 1.0 || dy > 1.0) {
@@ -275,7 +292,7 @@ impl Comparison {
                 format!("agree: every array within {max_rel:e} relative")
             }
         } else if !self.unmatched.is_empty() {
-            "differ: the runs do not hold the same arrays".to_string()
+            "differ: the runs' arrays differ in name or shape".to_string()
         } else if !self.same_point() {
             "differ: not at the same step, time and window shifts".to_string()
         } else {
@@ -401,6 +418,33 @@ mod tests {
         assert_eq!(c.tips.max_dx, 2.0);
         assert_eq!(c.tips.max_dy, 0.25);
         assert_eq!(c.tips.first_apart, Some(2.0));
+    }
+
+    #[test]
+    fn tip_records_with_different_output_times_meet_where_they_share_one() {
+        let mut a = point(vec![vec![0.0; 4], vec![0.0; 4]], vec![(1.0, 5.0); 4]);
+        let mut b = a.clone();
+        for (k, (t, _)) in a.header.track.iter_mut().enumerate() {
+            *t = [0.0, 1.0, 2.0, 3.0][k];
+        }
+        for (k, (t, tip)) in b.header.track.iter_mut().enumerate() {
+            *t = [0.5, 1.0, 2.5, 3.0][k];
+            tip.y = 5.0 + k as f64;
+        }
+        let c = compare(a, b);
+        // Shared: t = 1 (dy 1) and t = 3 (dy 3).
+        assert_eq!(c.tips.common, 2);
+        assert_eq!(c.tips.max_dy, 3.0);
+        assert_eq!(c.tips.first_apart, Some(3.0));
+    }
+
+    #[test]
+    fn a_nan_tip_is_apart() {
+        let a = point(vec![vec![0.0; 4], vec![0.0; 4]], vec![(10.0, 5.0)]);
+        let b = point(vec![vec![0.0; 4], vec![0.0; 4]], vec![(f64::NAN, 5.0)]);
+        let c = compare(a, b);
+        assert_eq!(c.tips.max_dx, f64::INFINITY);
+        assert_eq!(c.tips.first_apart, Some(0.0));
     }
 
     #[test]

@@ -272,7 +272,9 @@ impl Comparison {
         let t = &self.tips;
         let _ = writeln!(
             s,
-            "\ntip records: {} common times with a tip on both sides; largest difference {:.3e} cells in x, {:.3e} in y{}",
+            "\ntip records: {} and {} entries, {} common times with a tip on both sides; largest difference {:.3e} cells in x, {:.3e} in y{}",
+            self.a.header.track.len(),
+            self.b.header.track.len(),
             t.common,
             t.max_dx,
             t.max_dy,
@@ -436,6 +438,10 @@ mod tests {
         assert_eq!(c.tips.common, 2);
         assert_eq!(c.tips.max_dy, 3.0);
         assert_eq!(c.tips.first_apart, Some(3.0));
+        assert!(
+            c.report(0.0)
+                .contains("tip records: 4 and 4 entries, 2 common times")
+        );
     }
 
     #[test]

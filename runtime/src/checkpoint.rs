@@ -265,16 +265,20 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(v)
 }
 
+/// The checkpoint in the file at `path`, read and checked ([`decode`]); the
+/// error does not repeat the path.
+pub fn read(path: &Path) -> Result<Checkpoint, String> {
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    decode(path, &bytes)
+}
+
 /// The newest checkpoint in `dir` that reads back whole, and a note for each newer
 /// one that did not (so the caller can say which were skipped and why).
 pub fn latest(dir: &Path) -> Result<(Checkpoint, Vec<String>), String> {
     let files = list(dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
     let mut skipped = Vec::new();
     for path in files.iter().rev() {
-        let read = std::fs::read(path)
-            .map_err(|e| e.to_string())
-            .and_then(|b| decode(path, &b));
-        match read {
+        match read(path) {
             Ok(c) => return Ok((c, skipped)),
             Err(e) => skipped.push(format!("skipped {}: {e}", path.display())),
         }

@@ -73,9 +73,7 @@ pub fn load(path: &Path) -> Result<(Checkpoint, Vec<String>), String> {
     if path.is_dir() {
         checkpoint::latest(path)
     } else {
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        checkpoint::decode(path, &bytes)
+        checkpoint::read(path)
             .map(|c| (c, Vec::new()))
             .map_err(|e| format!("{}: {e}", path.display()))
     }
@@ -180,11 +178,12 @@ fn tip_diff(a: &[(f64, crate::tip::Tip)], b: &[(f64, crate::tip::Tip)]) -> TipDi
     // output interval when the runs share it.
     let mut k = 0;
     for (t, ta) in a {
-        while k < b.len() && b[k].0 < *t - 1e-9 * t.abs().max(1.0) {
+        let slack = 1e-9 * t.abs().max(1.0);
+        while k < b.len() && b[k].0 < t - slack {
             k += 1;
         }
         let Some((tb, tip_b)) = b.get(k) else { break };
-        if (tb - t).abs() > 1e-9 * t.abs().max(1.0) {
+        if tb - t > slack {
             continue;
         }
         d.common += 1;

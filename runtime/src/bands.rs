@@ -62,3 +62,155 @@ impl<T: Real> RowRing<T> {
         &mut self.data[k * self.stride..(k + 1) * self.stride]
     }
 }
+
+/// An evolved field that the step overwrites in place, as one band sees it: the
+/// band's own rows (written row by row as the sweep moves up), the halo rows (never
+/// written by a sweep) and copies of the rows of neighbouring bands that this band
+/// reads, taken by [`save_edges`] before any band starts writing.
+///
+/// The schedule updates a field in place only where no loop reads a row of it after
+/// the update loop has rewritten that row (the compiler checks the row offsets of
+/// every read: `stagger_dsl::codegen`): the new state then needs no second array,
+/// and the stores go to cache lines just read instead of lines fetched only to be
+/// overwritten.
+pub struct InPlace<'a, T> {
+    rows: &'a mut [T],
+    below: &'a [T],
+    above: &'a [T],
+    saved: &'a [T],
+    j0: isize,
+    j1: isize,
+    ny: isize,
+    halo: isize,
+    stride: usize,
+    /// Rows below `j0` held in `saved` (the rows above `j1` follow them).
+    saved_below: isize,
+}
+
+/// The halo rows below row 0, the interior rows and the halo rows above row `ny - 1`
+/// of `field`, the interior mutable.
+pub fn split_halo_rows<T: Real>(field: &mut Field<T>) -> (&[T], &mut [T], &[T]) {
+    let (ny, h, stride) = (field.ny(), field.halo(), field.stride());
+    let all = field.rows_mut_with_halo();
+    let (below, rest) = all.split_at_mut(h * stride);
+    let (interior, above) = rest.split_at_mut(ny * stride);
+    (below, interior, above)
+}
+
+impl<'a, T: Real> InPlace<'a, T> {
+    /// Band `j0..j1` of a field split by [`split_halo_rows`]: `rows` are its rows,
+    /// `saved` the copies [`save_edges`] took with the same `below` and `above`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        rows: &'a mut [T],
+        halo_rows: (&'a [T], &'a [T]),
+        saved: &'a [T],
+        j0: usize,
+        j1: usize,
+        ny: usize,
+        halo: usize,
+        below: usize,
+    ) -> Self {
+        let stride = rows.len() / (j1 - j0);
+        InPlace {
+            rows,
+            below: halo_rows.0,
+            above: halo_rows.1,
+            saved,
+            j0: j0 as isize,
+            j1: j1 as isize,
+            ny: ny as isize,
+            halo: halo as isize,
+            stride,
+            saved_below: below as isize,
+        }
+    }
+
+    /// Row `r`: a halo row, a saved row of a neighbouring band, or a row of this
+    /// band (old until the update loop has written it).
+    #[inline]
+    pub fn row(&self, r: isize) -> &[T] {
+        let s = self.stride;
+        let (data, k) = if r < 0 {
+            (self.below, r + self.halo)
+        } else if r >= self.ny {
+            (self.above, r - self.ny)
+        } else if r < self.j0 {
+            (self.saved, r - (self.j0 - self.saved_below))
+        } else if r >= self.j1 {
+            (self.saved, self.saved_below + (r - self.j1))
+        } else {
+            (&*self.rows, r - self.j0)
+        };
+        let k = k as usize;
+        &data[k * s..(k + 1) * s]
+    }
+
+    /// Row `r` of this band, to write its new values.
+    #[inline]
+    pub fn row_mut(&mut self, r: isize) -> &mut [T] {
+        let s = self.stride;
+        debug_assert!(self.j0 <= r && r < self.j1, "row {r} is not in this band");
+        let k = (r - self.j0) as usize;
+        &mut self.rows[k * s..(k + 1) * s]
+    }
+}
+
+/// Copies the rows of `field` that band `j0..j1` reads from its neighbours, rows
+/// `j0 - below..j0` and `j1..j1 + above` (those inside `0..ny`; halo rows are read
+/// where they are), into `saved`, which it sizes on first use.
+pub fn save_edges<T: Real>(
+    field: &Field<T>,
+    saved: &mut Vec<T>,
+    j0: usize,
+    j1: usize,
+    below: usize,
+    above: usize,
+) {
+    let (ny, stride) = (field.ny() as isize, field.stride());
+    saved.resize((below + above) * stride, T::zero());
+    let wanted =
+        (j0 as isize - below as isize..j0 as isize).chain(j1 as isize..(j1 + above) as isize);
+    for (k, r) in wanted.enumerate() {
+        if (0..ny).contains(&r) {
+            saved[k * stride..(k + 1) * stride].copy_from_slice(field.row(r));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{Grid, Location};
+
+    /// Every row a band can see, read through [`InPlace`] after [`save_edges`],
+    /// holds the old row even once the bands around it have been overwritten.
+    #[test]
+    fn in_place_rows_see_the_old_rows_of_other_bands() {
+        let grid = Grid::new(3, 10, 1.0, 1.0);
+        let mut f = Field::<f64>::zeros(&grid, Location::Cell, 2);
+        for j in -2..12isize {
+            for i in -2..5isize {
+                f.set(i, j, (100 * j + i) as f64);
+            }
+        }
+        let old = f.clone();
+        let (j0, j1, below, above) = (4, 7, 2, 1);
+        let mut saved = Vec::new();
+        save_edges(&f, &mut saved, j0, j1, below, above);
+        let stride = f.stride();
+        let (lo, interior, hi) = split_halo_rows(&mut f);
+        // The other bands overwrite their rows.
+        let (lower, rest) = interior.split_at_mut(j0 * stride);
+        let (band, upper) = rest.split_at_mut((j1 - j0) * stride);
+        lower.fill(-1.0);
+        upper.fill(-1.0);
+        let mut rows = InPlace::new(band, (lo, hi), &saved, j0, j1, 10, 2, below);
+        for r in [-2, -1, 2, 3, 4, 5, 6, 7, 10, 11] {
+            assert_eq!(rows.row(r), old.row(r), "row {r}");
+        }
+        rows.row_mut(5).fill(7.0);
+        assert!(rows.row(5).iter().all(|&v| v == 7.0));
+        assert_eq!(rows.row(6), old.row(6));
+    }
+}

@@ -109,6 +109,11 @@ impl<T: Real> Field<T> {
             [(j0 + h) * stride..(j1 + h) * stride]
     }
 
+    /// Every array row, halo rows included, as one mutable slice.
+    pub fn rows_mut_with_halo(&mut self) -> &mut [T] {
+        self.data.as_slice_mut().expect("fields are contiguous")
+    }
+
     /// The value at point `(i, j)`; halo points have indices `-h..0` and `n..n + h`.
     #[inline]
     pub fn get(&self, i: isize, j: isize) -> T {

@@ -33,6 +33,9 @@ pub struct RowSlice {
     pub ident: Ident,
     pub min_di: i32,
     pub max_di: i32,
+    /// The row the update loop also writes (a slot updated in place): read through
+    /// the output parameter, not passed on its own.
+    pub in_place: bool,
 }
 
 /// What a row function computes, which decides how intermediates are reached.
@@ -97,6 +100,12 @@ impl Invariants {
     }
 }
 
+/// The output row parameter of a slot the update loop overwrites in place: it
+/// reads the old value there and writes the new.
+pub fn in_place_output(names: &super::names::ModelNames, slot: u32) -> Ident {
+    quote::format_ident!("io_{}", names.slots[slot as usize])
+}
+
 /// Precedence of an emitted Rust expression, to parenthesise operands.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Prec {
@@ -122,6 +131,9 @@ pub struct Emitter<'a> {
     memo: HashMap<(StId, i32, i32), (TokenStream, Prec)>,
     /// Stage members already computed in this iteration, by intermediate.
     pub locals: HashMap<u32, Ident>,
+    /// Per slot: the step overwrites it in place, so the update loop reads its own
+    /// point through the output row (`io_<slot>`).
+    pub in_place: Vec<bool>,
 }
 
 impl<'a> Emitter<'a> {
@@ -146,6 +158,7 @@ impl<'a> Emitter<'a> {
             uses: HashMap::new(),
             memo: HashMap::new(),
             locals: HashMap::new(),
+            in_place: vec![false; prog.slots.len()],
         }
     }
 
@@ -204,13 +217,30 @@ impl<'a> Emitter<'a> {
             Source::Slot(s) => self.prog.slots[s as usize].name.clone(),
             Source::Ring(k) => self.prog.intermediates[k as usize].name.clone(),
         };
-        let row_name = format!("{}_row_{}", base, super::names::signed(dj));
+        let in_place = match source {
+            Source::Slot(s) => self.ctx == Context::Update && self.in_place[s as usize],
+            Source::Ring(_) => false,
+        };
+        debug_assert!(
+            !in_place || (di, dj) == (0, 0),
+            "an in-place slot is read at its point only"
+        );
+        let ident = if in_place {
+            let Source::Slot(s) = source else {
+                unreachable!()
+            };
+            in_place_output(self.names, s)
+        } else {
+            self.namer
+                .fresh(&format!("{}_row_{}", base, super::names::signed(dj)))
+        };
         let slice = self.slices.entry((source, dj)).or_insert_with(|| RowSlice {
             source,
             dj,
-            ident: self.namer.fresh(&row_name),
+            ident,
             min_di: di,
             max_di: di,
+            in_place,
         });
         slice.min_di = slice.min_di.min(di);
         slice.max_di = slice.max_di.max(di);

@@ -4,10 +4,11 @@
 //! Each row function takes the row slices it reads as parameters, so that the
 //! compiler knows they do not alias the rows it writes and can vectorise the loop;
 //! it checks once per row that every column it will touch is inside its slices and
-//! then reads without bounds checks.
+//! then reads without bounds checks. A slot the step overwrites in place is read and
+//! written by the update loop through one `&mut` row (`io_<slot>`), at the point only.
 
 use super::Generics;
-use super::emit::{Context, Emitter, Invariants, RowSlice, Source};
+use super::emit::{Context, Emitter, Invariants, RowSlice, Source, in_place_output};
 use super::liveness::Liveness;
 use super::names::{ModelNames, ident};
 use crate::module::Integrator;
@@ -54,7 +55,8 @@ fn assemble(
     let slices: Vec<RowSlice> = em.slices.values().cloned().collect();
     let mut params = Vec::new();
     let mut asserts = Vec::new();
-    for s in &slices {
+    // A row read in place is the output parameter of the same name (asserted below).
+    for s in slices.iter().filter(|s| !s.in_place) {
         let id = &s.ident;
         params.push(quote! { #id: &[T] });
         let before = (-s.min_di).max(0) as usize;
@@ -107,15 +109,29 @@ fn assemble(
     }
 }
 
-/// The update loop: every update at one row.
+/// The update loop: every update at one row. The slots `in_place` marks are read at
+/// the point and written through one parameter (`io_<slot>`), the others written to
+/// the new state (`out_<slot>`).
 pub fn update_row(
     prog: &Program,
     sched: &Schedule,
     names: &ModelNames,
     g: &Generics,
     inv: &mut Invariants,
+    in_place: &[bool],
 ) -> RowFn {
     let mut em = Emitter::new(prog, sched, names, Context::Update, inv);
+    em.in_place = in_place.to_vec();
+    for (s, _) in in_place.iter().enumerate().filter(|(_, p)| **p) {
+        em.namer.reserve(&in_place_output(names, s as u32));
+    }
+    let output = |s: u32| {
+        if in_place[s as usize] {
+            in_place_output(names, s)
+        } else {
+            format_ident!("out_{}", names.slots[s as usize])
+        }
+    };
     for u in &prog.updates {
         for &r in &u.rates {
             em.count(r, 0, 0);
@@ -227,12 +243,12 @@ pub fn update_row(
                 let doc = doc_line(prog, c.span);
                 em.stmts.push(quote! { #[doc = #doc] #stmt });
             }
-            let out = format_ident!("out_{}", names.slots[s as usize]);
+            let out = output(s);
             em.namer.reserve(&out);
             writes.push(quote! { *#out.get_unchecked_mut(i) = #x_new; });
             outputs.push((out, Output::Slot(s)));
             if let Some((vslot, _, v_new)) = v_pair {
-                let out = format_ident!("out_{}", names.slots[vslot as usize]);
+                let out = output(vslot);
                 em.namer.reserve(&out);
                 writes.push(quote! { *#out.get_unchecked_mut(i) = #v_new; });
                 outputs.push((out, Output::Slot(vslot)));
@@ -337,17 +353,25 @@ fn row_at(base: &Ident, dj: i32) -> TokenStream {
     }
 }
 
-/// Arguments for a call of `f` computing row `r` (an `isize` expression).
+/// Arguments for a call of `f` computing row `r` (an `isize` expression). In the
+/// sweep, `in_place` marks the slots it overwrites in place: their rows come from
+/// the band (`rt::bands::InPlace`).
 pub fn call_args(
     names: &ModelNames,
     f: &RowFn,
     r: &Ident,
     band_offset: Option<&Ident>,
+    in_place: &[bool],
 ) -> Vec<TokenStream> {
     let mut args = Vec::new();
-    for s in &f.slices {
+    let overwritten = |slot: u32| in_place.get(slot as usize).copied().unwrap_or(false);
+    for s in f.slices.iter().filter(|s| !s.in_place) {
         let row = row_at(r, s.dj);
         args.push(match s.source {
+            Source::Slot(slot) if overwritten(slot) => {
+                let field = &names.slots[slot as usize];
+                quote! { band.#field.row(#row) }
+            }
             Source::Slot(slot) => {
                 let field = &names.slots[slot as usize];
                 quote! { now.#field.row(#row) }
@@ -360,6 +384,10 @@ pub fn call_args(
     }
     for (_, o) in &f.outputs {
         args.push(match *o {
+            Output::Slot(slot) if overwritten(slot) => {
+                let field = &names.slots[slot as usize];
+                quote! { band.#field.row_mut(#r) }
+            }
             Output::Slot(slot) => {
                 let field = &names.slots[slot as usize];
                 let off = band_offset.expect("update outputs are band rows");
@@ -404,6 +432,7 @@ pub fn traction_masks(
 }
 
 /// The sweep over one band of rows: stages ahead of the update loop, then it.
+#[allow(clippy::too_many_arguments)]
 pub fn sweep_band(
     prog: &Program,
     names: &ModelNames,
@@ -412,7 +441,9 @@ pub fn sweep_band(
     stages: &[RowFn],
     update: &RowFn,
     live: &Liveness,
+    plan: &[Option<super::in_place::Edges>],
 ) -> TokenStream {
+    let in_place: Vec<bool> = plan.iter().map(Option::is_some).collect();
     let decl = &g.decl;
     let args_g = &g.args;
     let h = Literal::usize_unsuffixed(sched.halo);
@@ -435,7 +466,7 @@ pub fn sweep_band(
             ring_names.push(ring);
         }
         let name = &f.name;
-        let args = call_args(names, f, &r, None);
+        let args = call_args(names, f, &r, None, &in_place);
         let lead = row_at(&j, stage.lead());
         let first = row_at(&ident("j0"), stage.window.rows.0);
         let i0 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.0) as usize);
@@ -461,7 +492,7 @@ pub fn sweep_band(
             }
         });
     }
-    let update_args = call_args(names, update, &j, Some(&o));
+    let update_args = call_args(names, update, &j, Some(&o), &in_place);
     let free_params = if prog.traction_fields().is_empty() {
         TokenStream::new()
     } else {
@@ -477,8 +508,13 @@ pub fn sweep_band(
         .iter()
         .map(|&k| {
             let f = &names.slots[k];
+            let row = if in_place[k] {
+                quote! { band.#f.row_mut(#j) }
+            } else {
+                quote! { &mut band.#f[#o..#o + stride] }
+            };
             let k = Literal::usize_unsuffixed(k);
-            quote! { edges.fill(#k, #j as usize, &mut band.#f[#o..#o + stride]); }
+            quote! { edges.fill(#k, #j as usize, #row); }
         })
         .collect();
     let edge_doc = format!(
@@ -489,6 +525,11 @@ pub fn sweep_band(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    // The offset of row `j` in the band's rows of the new state, where one is written.
+    let offset = evolved
+        .iter()
+        .any(|&k| !in_place[k])
+        .then(|| quote! { let #o = (#j - j0) as usize * stride; });
     quote! {
         /// The row buffers of one band. The model keeps one set per band from step
         /// to step, so the time loop allocates nothing.
@@ -508,14 +549,14 @@ pub fn sweep_band(
         /// Sweeps one band of rows: each clock tick runs the stages for the rows
         /// their buffers need next, then the update loop for row `j`.
         #[allow(clippy::too_many_arguments)]
-        fn sweep_band #decl (now: &State<T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, edges: Option<&rt::boundary::RowFills>, rings: &mut Rings<T>, mut band: Band<'_, T>) {
+        fn sweep_band #decl (now: &Now<'_, T>, inv: &Invariants<T>, #free_params nx: usize, stride: usize, edges: Option<&rt::boundary::RowFills>, rings: &mut Rings<T>, mut band: Band<'_, T>) {
             let j0 = band.j0 as isize;
             let j1 = band.j1 as isize;
             let Rings { #(#ring_names,)* .. } = rings;
             for #j in (j0 - #prime)..j1 {
                 #(#stage_calls)*
                 if #j >= j0 {
-                    let #o = (#j - j0) as usize * stride;
+                    #offset
                     update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
                     #[doc = #edge_doc]
                     {

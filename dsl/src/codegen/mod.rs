@@ -10,6 +10,7 @@
 //! specialisation reads are not allocated.
 
 mod emit;
+mod in_place;
 mod kernel;
 mod liveness;
 pub mod names;
@@ -21,7 +22,7 @@ use crate::stencil::{Constraint, Origin, Program, StId};
 use emit::{Invariants, number};
 use names::{ModelNames, field_name, ident};
 use proc_macro2::{Literal, TokenStream};
-use quote::quote;
+use quote::{format_ident, quote};
 
 /// The generic parameters of everything that depends on the switches.
 pub struct Generics {
@@ -61,6 +62,37 @@ fn location(loc: crate::ast::Location) -> TokenStream {
     }
 }
 
+/// Per slot: whether the step of the fused schedule overwrites it in place (see
+/// `in_place`); evolved slots that are not are written to a second array.
+pub fn in_place_slots(prog: &Program, sched: &Schedule) -> Vec<bool> {
+    let names = ModelNames::new(prog);
+    let g = generics(&names);
+    let mut inv = Invariants::default();
+    let live = liveness::Liveness::new(prog);
+    let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
+        .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
+        .collect();
+    in_place_plan(prog, sched, &names, &g, &mut inv, &stages)
+        .iter()
+        .map(Option::is_some)
+        .collect()
+}
+
+/// The update loop as if every slot had a second array, to see which can be
+/// overwritten in place.
+fn in_place_plan(
+    prog: &Program,
+    sched: &Schedule,
+    names: &ModelNames,
+    g: &Generics,
+    inv: &mut Invariants,
+    stages: &[kernel::RowFn],
+) -> Vec<Option<in_place::Edges>> {
+    let double = vec![false; prog.slots.len()];
+    let dry = kernel::update_row(prog, sched, names, g, inv, &double);
+    in_place::plan(prog, sched, stages, &dry)
+}
+
 /// The generated module. `source_path`, if given, is included with
 /// `include_bytes!` so that Cargo rebuilds when the model file changes.
 pub fn generate(
@@ -76,7 +108,9 @@ pub fn generate(
     let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
         .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
         .collect();
-    let update = kernel::update_row(prog, sched, &names, &g, &mut inv);
+    let plan = in_place_plan(prog, sched, &names, &g, &mut inv, &stages);
+    let in_place: Vec<bool> = plan.iter().map(Option::is_some).collect();
+    let update = kernel::update_row(prog, sched, &names, &g, &mut inv, &in_place);
     let derived_list: Vec<usize> = prog
         .intermediates
         .iter()
@@ -103,7 +137,7 @@ pub fn generate(
             holds.push((ui, times));
         }
     }
-    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update, &live);
+    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update, &live, &plan);
     let invariants = invariants_tokens(prog, &names, &g, &mut inv, &holds);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.name));
@@ -167,11 +201,68 @@ pub fn generate(
     let evolved: Vec<usize> = (0..prog.slots.len())
         .filter(|&k| prog.slots[k].kind != SlotKind::Input)
         .collect();
-    let evolved_fields: Vec<_> = evolved.iter().map(|&k| slot_fields[k].clone()).collect();
-    // `((rings, ux), uy)`: the items of the zip of the band iterators in `advance`.
-    let band_pattern = evolved_fields
+    let double: Vec<usize> = evolved
         .iter()
-        .fold(quote! { rings }, |acc, f| quote! { (#acc, #f) });
+        .copied()
+        .filter(|&k| plan[k].is_none())
+        .collect();
+    let in_place_slots: Vec<usize> = evolved
+        .iter()
+        .copied()
+        .filter(|&k| plan[k].is_some())
+        .collect();
+    let double_fields: Vec<_> = double.iter().map(|&k| slot_fields[k].clone()).collect();
+    let in_place_fields: Vec<_> = in_place_slots
+        .iter()
+        .map(|&k| slot_fields[k].clone())
+        .collect();
+    let read_fields: Vec<_> = (0..prog.slots.len())
+        .filter(|&k| plan[k].is_none())
+        .map(|k| slot_fields[k].clone())
+        .collect();
+    let halo_below: Vec<_> = in_place_fields
+        .iter()
+        .map(|f| format_ident!("{f}_below"))
+        .collect();
+    let halo_above: Vec<_> = in_place_fields
+        .iter()
+        .map(|f| format_ident!("{f}_above"))
+        .collect();
+    let edge_rows = |k: usize| plan[k].expect("slot in place");
+    let edges_below: Vec<Literal> = in_place_slots
+        .iter()
+        .map(|&k| Literal::usize_unsuffixed(edge_rows(k).below))
+        .collect();
+    // Copies of the rows a band reads from its neighbours, for the slots that have any.
+    let copies: Vec<TokenStream> = in_place_slots
+        .iter()
+        .filter(|&&k| edge_rows(k).below + edge_rows(k).above > 0)
+        .map(|&k| {
+            let f = &slot_fields[k];
+            let below = Literal::usize_unsuffixed(edge_rows(k).below);
+            let above = Literal::usize_unsuffixed(edge_rows(k).above);
+            quote! { rt::bands::save_edges(&now.#f, &mut saved.#f, j0, j1, #below, #above); }
+        })
+        .collect();
+    let save_edges = (!copies.is_empty()).then(|| {
+        quote! {
+            // The rows each band reads from its neighbours' ranges of the slots
+            // overwritten in place, copied before any band writes.
+            {
+                let now = &self.now;
+                self.saved[..n_bands].par_iter_mut().enumerate().for_each(|(b, saved)| {
+                    let (j0, j1) = (b * rows, ((b + 1) * rows).min(ny));
+                    #(#copies)*
+                });
+            }
+        }
+    });
+    // `((((rings, saved), phi), ux), uy)`: the items of the zip of the band
+    // iterators in `advance`.
+    let band_pattern = double_fields
+        .iter()
+        .chain(&in_place_fields)
+        .fold(quote! { (rings, saved) }, |acc, f| quote! { (#acc, #f) });
     let slot_docs: Vec<String> = prog
         .slots
         .iter()
@@ -187,7 +278,7 @@ pub fn generate(
             quote! { alloc(#k, #loc) }
         })
         .collect();
-    let next_allocs: Vec<TokenStream> = evolved
+    let next_allocs: Vec<TokenStream> = double
         .iter()
         .map(|&k| {
             let loc = location(prog.slots[k].location);
@@ -204,7 +295,7 @@ pub fn generate(
             let d = Literal::usize_unsuffixed(d_index);
             let name = &f.name;
             let r = ident("j");
-            let call = kernel::call_args(&names, f, &r, None);
+            let call = kernel::call_args(&names, f, &r, None, &[]);
             let mask = derived_mask(prog, derived_list[d_index], &r);
             quote! {
                 #d => {
@@ -287,16 +378,39 @@ pub fn generate(
                 #(#[doc = #slot_docs] pub #slot_fields: rt::Field<T>,)*
             }
 
-            /// The next state of the evolved slots, written by the step.
+            /// The next state of the evolved slots the step writes to a second array
+            /// (the others it overwrites in place).
             struct Next<T> {
-                #(#evolved_fields: rt::Field<T>,)*
+                #(#double_fields: rt::Field<T>,)*
+                _float: std::marker::PhantomData<T>,
             }
 
-            /// One band of rows of the next state, written by one task.
+            /// The arrays the sweep reads and does not write.
+            struct Now<'a, T> {
+                #(#read_fields: &'a rt::Field<T>,)*
+                _float: std::marker::PhantomData<&'a T>,
+            }
+
+            /// Per band, for each slot overwritten in place: copies of the rows of
+            /// the neighbouring bands that it reads, taken before any band writes.
+            struct Saved<T> {
+                #(#in_place_fields: Vec<T>,)*
+                _float: std::marker::PhantomData<T>,
+            }
+
+            impl<T> Default for Saved<T> {
+                fn default() -> Self {
+                    Saved { #(#in_place_fields: Vec::new(),)* _float: std::marker::PhantomData }
+                }
+            }
+
+            /// One band of rows of the new state, written by one task: rows of the
+            /// second arrays, or of the slots overwritten in place.
             struct Band<'a, T> {
                 j0: usize,
                 j1: usize,
-                #(#evolved_fields: &'a mut [T],)*
+                #(#double_fields: &'a mut [T],)*
+                #(#in_place_fields: rt::bands::InPlace<'a, T>,)*
             }
 
             #invariants
@@ -317,6 +431,8 @@ pub fn generate(
                 next: Next<T>,
                 /// Row buffers, one set per band, kept from step to step.
                 rings: Vec<Rings<T>>,
+                /// Rows each band reads from its neighbours, one set per band.
+                saved: Vec<Saved<T>>,
                 /// The x sides of the boundary rules, applied by the step to each
                 /// row it writes (`rt::Model::set_row_fills`).
                 edges: Option<std::sync::Arc<rt::boundary::RowFills>>,
@@ -339,8 +455,9 @@ pub fn generate(
                         switches: [#(#sw_idents),*],
                         #free_init
                         now: State { #(#slot_fields: #allocs,)* },
-                        next: Next { #(#evolved_fields: #next_allocs,)* },
+                        next: Next { #(#double_fields: #next_allocs,)* _float: std::marker::PhantomData },
                         rings: Vec::new(),
+                        saved: Vec::new(),
                         edges: None,
                         edges_done: false,
                     }
@@ -358,7 +475,9 @@ pub fn generate(
                 }
 
                 /// Advances every evolved field from `t` by `dt`: one sweep over row
-                /// bands in parallel, then the new state becomes the current one.
+                /// bands in parallel, which overwrites the slots updated in place and
+                /// writes the others to their second arrays, which then become the
+                /// current ones.
                 pub fn advance(&mut self, t: f64, dt: f64) {
                     let inv = invariants #args(&self.params, &self.grid, t, dt);
                     let (nx, ny) = (self.grid.nx, self.grid.ny);
@@ -370,22 +489,31 @@ pub fn generate(
                         // buffers per band, kept from then on.
                         self.rings.resize_with(n_bands, || new_rings #args(stride));
                     }
-                    let now = &self.now;
+                    if self.saved.len() < n_bands {
+                        self.saved.resize_with(n_bands, Saved::default);
+                    }
+                    #save_edges
+                    #(let (#halo_below, #in_place_fields, #halo_above) = rt::bands::split_halo_rows(&mut self.now.#in_place_fields);)*
+                    let now = Now { #(#read_fields: &self.now.#read_fields,)* _float: std::marker::PhantomData };
                     #free_let
                     let edges = self.edges.as_deref();
                     self.rings[..n_bands]
                         .par_iter_mut()
-                        #(.zip(rt::bands::par_bands(&mut self.next.#evolved_fields, rows)))*
+                        .zip(self.saved[..n_bands].par_iter())
+                        #(.zip(rt::bands::par_bands(&mut self.next.#double_fields, rows)))*
+                        #(.zip(#in_place_fields.par_chunks_mut(rows * stride)))*
                         .enumerate()
                         .for_each(|(b, #band_pattern)| {
+                            let (j0, j1) = (b * rows, ((b + 1) * rows).min(ny));
                             let band = Band {
-                                j0: b * rows,
-                                j1: ((b + 1) * rows).min(ny),
-                                #(#evolved_fields,)*
+                                j0,
+                                j1,
+                                #(#double_fields,)*
+                                #(#in_place_fields: rt::bands::InPlace::new(#in_place_fields, (#halo_below, #halo_above), &saved.#in_place_fields, j0, j1, ny, HALO, #edges_below),)*
                             };
-                            sweep_band #args(now, &inv, #free_arg nx, stride, edges, rings, band)
+                            sweep_band #args(&now, &inv, #free_arg nx, stride, edges, rings, band)
                         });
-                    #(std::mem::swap(&mut self.now.#evolved_fields, &mut self.next.#evolved_fields);)*
+                    #(std::mem::swap(&mut self.now.#double_fields, &mut self.next.#double_fields);)*
                     self.edges_done = self.edges.is_some();
                 }
             }

@@ -414,6 +414,19 @@ impl<L: Leaf> Arena<L> {
                 if let Some(r) = self.common_pow2(BinOp::Add, a, b) {
                     return r;
                 }
+                // x + p x = (p + 1) x for a positive power of two `p`: `p x` is
+                // exact, so both sides are the rounded (p + 1) x.
+                for (x, px) in [(a, b), (b, a)] {
+                    if let Node::Bin(BinOp::Mul, c, y) = *self.node(px)
+                        && y == x
+                        && self
+                            .as_num(c)
+                            .is_some_and(|p| p > 0.0 && is_power_of_two(p))
+                    {
+                        let k = self.num(self.as_num(c).unwrap_or(0.0) + 1.0);
+                        return self.bin(BinOp::Mul, k, x);
+                    }
+                }
                 // Addition commutes exactly in floating point: one order for both.
                 if self.as_num(a).is_none() && self.as_num(b).is_none() && b < a {
                     return self.intern(Node::Bin(BinOp::Add, b, a));
@@ -451,6 +464,17 @@ impl<L: Leaf> Arena<L> {
                 }
                 if self.is_num(b, -1.0) {
                     return self.neg(a);
+                }
+                // a (-b) = -(a b), exactly (rounding is symmetric about zero): the
+                // sign moves out, where `x + -(a b)` becomes `x - a b` and `a b` is
+                // shared with `x + a b` (the stresses sigma.xx and sigma.yy).
+                if let Node::Neg(nb) = *self.node(b) {
+                    let ab = self.bin(BinOp::Mul, a, nb);
+                    return self.neg(ab);
+                }
+                if let Node::Neg(na) = *self.node(a) {
+                    let ab = self.bin(BinOp::Mul, na, b);
+                    return self.neg(ab);
                 }
                 // Fold a product of numbers into one: 2 * (3 * x) = 6 * x. This
                 // reassociates, so it is exact only when one factor is a power of two;
@@ -904,6 +928,42 @@ mod tests {
         let s1 = a.mul(x, x);
         let s2 = a.mul(x, x);
         assert_eq!(s1, s2);
+    }
+
+    #[test]
+    fn exact_rewrites_share_and_drop_operations() {
+        let mut a: Arena<X> = Arena::new();
+        let x = a.leaf(X("x"));
+        let y = a.leaf(X("y"));
+        let z = a.leaf(X("z"));
+        let two = a.num(2.0);
+        let four = a.num(4.0);
+        // x + 2 x = 3 x, and 4 (x + 2 x) = 12 x (the 12 p^2 of g'(p)).
+        let tx = a.mul(two, x);
+        let s = a.add(x, tx);
+        assert_eq!(a.display(s, &N), "3 * x");
+        let s4 = a.mul(four, s);
+        assert_eq!(a.display(s4, &N), "12 * x");
+        // y (-x) is -(y x): z + y (-x) is z - y x, sharing y x with z + y x.
+        let yx = a.mul(y, x);
+        let nx = a.neg(x);
+        let ynx = a.mul(y, nx);
+        assert_eq!(ynx, a.neg(yx));
+        let d = a.add(z, ynx);
+        assert_eq!(d, a.sub(z, yx));
+        // These two rewrites are exact: the same bits for values across the
+        // range, signed zeros, subnormals and near overflow included. (Folding
+        // 4 (3 x) into 12 x is exact only for normal results, as every product
+        // fold by a power of two.)
+        let values: [f64; 10] = [
+            0.0, -0.0, 1.0, -3.7, 0.1, 1e-310, -4.9e-324, 1.7e308, 6.02e23, 2.5e-8,
+        ];
+        for &v in &values {
+            assert_eq!((v + 2.0 * v).to_bits(), (3.0 * v).to_bits(), "{v}");
+            for &w in &values {
+                assert_eq!((w * -v).to_bits(), (-(w * v)).to_bits(), "{w} {v}");
+            }
+        }
     }
 
     #[test]

@@ -7,9 +7,9 @@
 //! *update loop* that computes every update at row `j`. Intermediates that are not
 //! buffered are recomputed inline wherever they are read. Everything reads the old
 //! state, so no update waits for another: the step fuses into one sweep whatever the
-//! model (its updates are explicit in time). Where no loop reads a row of a slot
-//! after the update loop has rewritten it, the code generator overwrites that slot
-//! in place rather than writing a second array (`codegen::in_place_slots`).
+//! model (its updates are explicit in time). The code generator overwrites each
+//! slot in place, keeping the old rows that loops read after the update loop has
+//! rewritten them (`codegen::in_place_slots`).
 //!
 //! Strategies: [`Strategy::Recompute`] inlines everything but a stress named by a
 //! `traction` clause (free sides zero its buffered rows);

@@ -1,53 +1,57 @@
-//! Which slots the fused step overwrites in place (`codegen::in_place_slots`): a
-//! slot read around its point by the update loop, or at a row the update loop has
-//! already rewritten, keeps a second array; the generated-against-interpreter tests
+//! How the fused step overwrites each slot in place (`codegen::in_place_slots`):
+//! a slot the update loop reads at its point only, and no stage reads at a row the
+//! update loop has passed, keeps nothing; a slot read around its point or below
+//! the row being updated keeps that many old rows in a ring. Inputs are never
+//! written. The generated-against-interpreter tests
 //! (`tests/tests/generated_vs_interpreter.rs`) check that the results are the same.
 
 use stagger_dsl::schedule::Strategy;
 
-fn in_place(path: &str, strategy: Strategy) -> Vec<(String, bool)> {
+fn plan(path: &str, strategy: Strategy) -> Vec<(String, Option<usize>)> {
     let file = format!("{}/../models/{path}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&file).unwrap();
     let c = stagger_dsl::compile(path, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
-    let flags = stagger_dsl::codegen::in_place_slots(&c.program, &c.schedule);
+    let kept = stagger_dsl::codegen::in_place_slots(&c.program, &c.schedule);
     c.program
         .slots
         .iter()
-        .zip(flags)
-        .map(|(s, f)| (s.name.clone(), f))
+        .zip(kept)
+        .map(|(s, k)| (s.name.clone(), k))
         .collect()
 }
 
-fn names(slots: &[(String, bool)], wanted: bool) -> Vec<&str> {
-    slots
-        .iter()
-        .filter(|(_, f)| *f == wanted)
-        .map(|(n, _)| n.as_str())
-        .collect()
+fn kept(slots: &[(String, Option<usize>)], name: &str) -> Option<usize> {
+    slots.iter().find(|(n, _)| n == name).unwrap().1
 }
 
 /// The stress stage reads `u` at its own row and the one above, ahead of the update
-/// loop, and the update reads `u` and `v` at the point only: all four in place.
-/// `phi` is read around its point (the Laplacian) and keeps its second array; the
-/// inputs `dT` and `f` are never written.
+/// loop, and the update reads `u` and `v` at the point only: nothing kept. `phi` is
+/// read on rows `j - 1 ..= j + 1` by its Laplacian: two old rows kept. The inputs
+/// `dT` and `f` are never written.
 #[test]
-fn fracture_overwrites_displacement_and_velocity_in_place() {
-    let slots = in_place("fracture.pf", Strategy::Fused);
-    assert_eq!(names(&slots, true), ["u.x", "u.y", "v.x", "v.y"]);
-    assert_eq!(names(&slots, false), ["phi", "dT", "f"]);
+fn fracture_keeps_old_rows_only_for_phi() {
+    let slots = plan("fracture.pf", Strategy::Fused);
+    for u in ["u.x", "u.y", "v.x", "v.y"] {
+        assert_eq!(kept(&slots, u), Some(0), "{u}");
+    }
+    assert_eq!(kept(&slots, "phi"), Some(2));
+    assert_eq!(kept(&slots, "dT"), None);
+    assert_eq!(kept(&slots, "f"), None);
 }
 
-/// Recomputing the stress in the update loop reads `u` around the point there.
+/// Recomputing the stress in the update loop reads `u` on rows `j - 1 ..= j + 1`
+/// there: two rows kept; `v` is still read at the point only.
 #[test]
-fn the_recompute_schedule_keeps_second_arrays_for_what_it_reads_around() {
-    let slots = in_place("fracture.pf", Strategy::Recompute);
-    assert_eq!(names(&slots, true), ["v.x", "v.y"]);
-    let slots = in_place("small/elastic_wave.pf", Strategy::Recompute);
-    assert_eq!(names(&slots, true), ["v.x", "v.y"]);
+fn the_recompute_schedule_keeps_the_rows_its_update_reads_below() {
+    for model in ["fracture.pf", "small/elastic_wave.pf"] {
+        let slots = plan(model, Strategy::Recompute);
+        assert_eq!(kept(&slots, "u.x"), Some(2), "{model}");
+        assert_eq!(kept(&slots, "v.x"), Some(0), "{model}");
+    }
 }
 
 #[test]
-fn a_diffusion_update_reads_its_neighbours_and_is_not_in_place() {
-    let slots = in_place("small/diffusion.pf", Strategy::Fused);
-    assert!(names(&slots, true).is_empty(), "{slots:?}");
+fn a_diffusion_update_keeps_the_row_below_and_its_own() {
+    let slots = plan("small/diffusion.pf", Strategy::Fused);
+    assert!(slots.iter().all(|(_, k)| *k == Some(2)), "{slots:?}");
 }

@@ -65,16 +65,28 @@ impl<T: Real> RowRing<T> {
 
 /// An evolved field that the step overwrites in place, as one band sees it: the
 /// band's own rows (written row by row as the sweep moves up), the halo rows (never
-/// written by a sweep) and copies of the rows of neighbouring bands that this band
-/// reads, taken by [`save_edges`] before any band starts writing.
+/// written by a sweep), copies of the rows of neighbouring bands that this band
+/// reads, taken by [`save_edges`] before any band starts writing, and a ring of
+/// the band's last `kept` old rows for the loops that read rows the update loop has
+/// already rewritten (or the row it is rewriting, around the point).
 ///
-/// The schedule updates a field in place only where no loop reads a row of it after
-/// the update loop has rewritten that row (the compiler checks the row offsets of
-/// every read: `stagger_dsl::codegen`): the new state then needs no second array,
-/// and the stores go to cache lines just read instead of lines fetched only to be
-/// overwritten.
+/// The schedule overwrites a field in place without a ring (`kept = 0`) where the
+/// update loop reads it at the point only and no stage reads a row the update loop
+/// has passed; otherwise the sweep keeps a copy of each old row before the update
+/// loop rewrites it ([`InPlace::keep`]). Either way the new state needs no second
+/// array, and the stores go to cache lines just read instead of lines fetched only
+/// to be overwritten (`stagger_dsl::codegen` plans which; see its `in_place`).
 pub struct InPlace<'a, T> {
     rows: &'a mut [T],
+    ring: &'a mut [T],
+    /// Rows `j0..=kept_to` are read from the ring.
+    kept_to: isize,
+    fixed: Fixed<'a, T>,
+}
+
+/// What every view of one band's field shares: halos, neighbours' rows, geometry.
+#[derive(Clone, Copy)]
+struct Fixed<'a, T> {
     below: &'a [T],
     above: &'a [T],
     saved: &'a [T],
@@ -85,6 +97,47 @@ pub struct InPlace<'a, T> {
     stride: usize,
     /// Rows below `j0` held in `saved` (the rows above `j1` follow them).
     saved_below: isize,
+    /// Rows the ring holds.
+    kept: isize,
+}
+
+/// The old rows of a field overwritten in place, as the loops of one clock tick
+/// read them ([`InPlace::split`]).
+pub struct OldRows<'a, T> {
+    /// The band's rows from `band_from` up (not yet rewritten).
+    band: &'a [T],
+    band_from: isize,
+    ring: &'a [T],
+    fixed: Fixed<'a, T>,
+}
+
+impl<'a, T> OldRows<'a, T> {
+    /// Old row `r`: a halo row, a saved row of a neighbouring band, a kept row or a
+    /// row of the band not yet rewritten.
+    #[inline]
+    pub fn row(&self, r: isize) -> &'a [T] {
+        let f = &self.fixed;
+        let s = f.stride;
+        let (data, k): (&'a [T], isize) = if r < 0 {
+            (f.below, r + f.halo)
+        } else if r >= f.ny {
+            (f.above, r - f.ny)
+        } else if r < f.j0 {
+            (f.saved, r - (f.j0 - f.saved_below))
+        } else if r >= f.j1 {
+            (f.saved, f.saved_below + (r - f.j1))
+        } else if r >= self.band_from {
+            (self.band, r - self.band_from)
+        } else {
+            debug_assert!(
+                self.band_from - r <= f.kept,
+                "row {r} was rewritten and is no longer kept"
+            );
+            (self.ring, r.rem_euclid(f.kept.max(1)))
+        };
+        let k = k as usize;
+        &data[k * s..(k + 1) * s]
+    }
 }
 
 /// The halo rows below row 0, the interior rows and the halo rows above row `ny - 1`
@@ -99,59 +152,98 @@ pub fn split_halo_rows<T: Real>(field: &mut Field<T>) -> (&[T], &mut [T], &[T]) 
 
 impl<'a, T: Real> InPlace<'a, T> {
     /// Band `j0..j1` of a field split by [`split_halo_rows`]: `rows` are its rows,
-    /// `saved` the copies [`save_edges`] took with the same `below` and `above`.
+    /// `saved` the copies [`save_edges`] took with the same `below`; `ring` (sized
+    /// here) keeps the last `kept` old rows.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         rows: &'a mut [T],
         halo_rows: (&'a [T], &'a [T]),
         saved: &'a [T],
+        ring: &'a mut Vec<T>,
         j0: usize,
         j1: usize,
         ny: usize,
         halo: usize,
         below: usize,
+        kept: usize,
     ) -> Self {
         let stride = rows.len() / (j1 - j0);
+        ring.resize(kept * stride, T::zero());
         InPlace {
             rows,
-            below: halo_rows.0,
-            above: halo_rows.1,
-            saved,
-            j0: j0 as isize,
-            j1: j1 as isize,
-            ny: ny as isize,
-            halo: halo as isize,
-            stride,
-            saved_below: below as isize,
+            ring: ring.as_mut_slice(),
+            kept_to: j0 as isize - 1,
+            fixed: Fixed {
+                below: halo_rows.0,
+                above: halo_rows.1,
+                saved,
+                j0: j0 as isize,
+                j1: j1 as isize,
+                ny: ny as isize,
+                halo: halo as isize,
+                stride,
+                saved_below: below as isize,
+                kept: kept as isize,
+            },
         }
     }
 
-    /// Row `r`: a halo row, a saved row of a neighbouring band, or a row of this
-    /// band (old until the update loop has written it).
+    /// Old row `r`, as a stage reads it before the update loop of this tick.
     #[inline]
     pub fn row(&self, r: isize) -> &[T] {
-        let s = self.stride;
-        let (data, k) = if r < 0 {
-            (self.below, r + self.halo)
-        } else if r >= self.ny {
-            (self.above, r - self.ny)
-        } else if r < self.j0 {
-            (self.saved, r - (self.j0 - self.saved_below))
-        } else if r >= self.j1 {
-            (self.saved, self.saved_below + (r - self.j1))
-        } else {
-            (&*self.rows, r - self.j0)
+        let band_from = self.kept_to + 1;
+        let start = ((band_from - self.fixed.j0) as usize) * self.fixed.stride;
+        OldRows {
+            band: &self.rows[start..],
+            band_from,
+            ring: &*self.ring,
+            fixed: self.fixed,
+        }
+        .row(r)
+    }
+
+    /// Copies old row `j` of the band into the ring, before the update loop
+    /// rewrites it (rows outside the band are not kept).
+    #[inline]
+    pub fn keep(&mut self, j: isize) {
+        let f = self.fixed;
+        if f.kept == 0 || j < f.j0 || j >= f.j1 {
+            return;
+        }
+        let s = f.stride;
+        let k = j.rem_euclid(f.kept) as usize;
+        let r = (j - f.j0) as usize;
+        self.ring[k * s..(k + 1) * s].copy_from_slice(&self.rows[r * s..(r + 1) * s]);
+        self.kept_to = j;
+    }
+
+    /// Row `j` of the band to write, and the old rows to read beside it: rows up
+    /// to `j` from the ring (so row `j` must have been kept), the rest as
+    /// [`InPlace::row`].
+    pub fn split(&mut self, j: isize) -> (OldRows<'_, T>, &mut [T]) {
+        let f = self.fixed;
+        debug_assert!(f.kept > 0 && self.kept_to == j, "row {j} was not kept");
+        let s = f.stride;
+        let (_, rest) = self.rows.split_at_mut((j - f.j0) as usize * s);
+        let (row, upper) = rest.split_at_mut(s);
+        let old = OldRows {
+            band: upper,
+            band_from: j + 1,
+            ring: &*self.ring,
+            fixed: f,
         };
-        let k = k as usize;
-        &data[k * s..(k + 1) * s]
+        (old, row)
     }
 
     /// Row `r` of this band, to write its new values.
     #[inline]
     pub fn row_mut(&mut self, r: isize) -> &mut [T] {
-        let s = self.stride;
-        debug_assert!(self.j0 <= r && r < self.j1, "row {r} is not in this band");
-        let k = (r - self.j0) as usize;
+        let s = self.fixed.stride;
+        debug_assert!(
+            self.fixed.j0 <= r && r < self.fixed.j1,
+            "row {r} is not in this band"
+        );
+        let k = (r - self.fixed.j0) as usize;
         &mut self.rows[k * s..(k + 1) * s]
     }
 }
@@ -205,12 +297,23 @@ mod tests {
         let (band, upper) = rest.split_at_mut((j1 - j0) * stride);
         lower.fill(-1.0);
         upper.fill(-1.0);
-        let mut rows = InPlace::new(band, (lo, hi), &saved, j0, j1, 10, 2, below);
+        let mut ring = Vec::new();
+        let mut rows = InPlace::new(band, (lo, hi), &saved, &mut ring, j0, j1, 10, 2, below, 2);
         for r in [-2, -1, 2, 3, 4, 5, 6, 7, 10, 11] {
             assert_eq!(rows.row(r), old.row(r), "row {r}");
         }
-        rows.row_mut(5).fill(7.0);
-        assert!(rows.row(5).iter().all(|&v| v == 7.0));
+        // The sweep keeps rows 4 and 5 and rewrites them: the old values stay
+        // readable from the ring, beside the row being written.
+        for j in [4, 5] {
+            rows.keep(j);
+            let (before, new) = rows.split(j);
+            for r in [j - 1, j, j + 1] {
+                assert_eq!(before.row(r), old.row(r), "row {r} at {j}");
+            }
+            new.fill(7.0);
+        }
+        assert_eq!(rows.row(5), old.row(5));
         assert_eq!(rows.row(6), old.row(6));
+        assert!(rows.row_mut(5).iter().all(|&v| v == 7.0));
     }
 }

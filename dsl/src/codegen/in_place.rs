@@ -1,21 +1,27 @@
-//! Which evolved slots the step overwrites in place instead of writing a second
+//! How the step overwrites each evolved slot in place instead of writing a second
 //! array.
 //!
 //! The sweep of a band runs, at clock tick `j`, every stage for its row `j + lead`
-//! and then the update loop for row `j`. A slot can be overwritten in place when no
-//! loop reads one of its rows after the update loop has rewritten it:
+//! and then the update loop for row `j`, which rewrites row `j` of every evolved
+//! slot. A loop that later reads a row the update loop has rewritten must find the
+//! old values somewhere:
 //!
-//! - the update loop reads the slot at the point only (`[0, 0]`): the element it
-//!   writes is the one it has just read, and no other element of the row;
-//! - each stage reads it at rows `r + dj` with `lead + dj >= 0`, rows the update
-//!   loop has not reached yet when the stage runs.
+//! - where the update loop reads the slot at the point only (`[0, 0]`: the element
+//!   it writes is the one it has just read) and each stage reads it at rows
+//!   `r + dj` with `lead + dj >= 0` (rows the update loop has not reached when the
+//!   stage runs), nothing needs keeping (`kept = 0`): the update loop reads and
+//!   writes the row through one parameter;
+//! - otherwise the sweep copies each old row into a ring of `kept` rows just
+//!   before the update loop rewrites it, and the loops read the rows up to `j` from
+//!   there: `kept` is one more than the furthest row below `j` that a loop reads
+//!   (the Laplacian of `phi` reads rows `j - 1 ..= j + 1`: two rows kept).
 //!
 //! Bands run in parallel, so the rows a band reads from its neighbours' ranges are
 //! copied before any band writes (`rt::bands::save_edges`): the `below` rows under
-//! its first row (read by the priming ticks) and the `above` rows over its last.
-//! A slot in place saves the second array, and its stores go to cache lines the
-//! sweep has just read rather than to lines the processor must fetch first only to
-//! overwrite them.
+//! its first row (read by the priming ticks and by the update loop's first rows)
+//! and the `above` rows over its last. A slot in place saves the second array, and
+//! its stores go to cache lines the sweep has just read rather than to lines the
+//! processor must fetch first only to overwrite them.
 
 use super::emit::Source;
 use super::kernel::RowFn;
@@ -23,17 +29,19 @@ use crate::module::SlotKind;
 use crate::schedule::Schedule;
 use crate::stencil::Program;
 
-/// Rows a band reads from its neighbours' ranges, for one slot updated in place.
+/// How a band overwrites one slot in place.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Edges {
-    /// Rows under the band's first row.
+    /// Rows under the band's first row that it reads (from its neighbour).
     pub below: usize,
-    /// Rows over the band's last row.
+    /// Rows over the band's last row that it reads.
     pub above: usize,
+    /// Old rows kept in a ring before the update loop rewrites them (0: none).
+    pub kept: usize,
 }
 
-/// Per slot: `Some` (with the rows the bands exchange) when the step overwrites it
-/// in place, `None` for inputs and for slots written to a second array.
+/// Per slot: `Some` for an evolved slot (every one is overwritten in place), with
+/// what its bands exchange and keep; `None` for inputs.
 pub fn plan(
     prog: &Program,
     sched: &Schedule,
@@ -52,22 +60,27 @@ pub fn plan(
                     .map(|s| (s.dj, s.min_di, s.max_di))
                     .collect::<Vec<_>>()
             };
-            if reads(update).iter().any(|&r| r != (0, 0, 0)) {
-                return None;
+            let at_point = reads(update).iter().all(|&r| r == (0, 0, 0));
+            // Rows relative to the tick: the furthest below it that a loop reads
+            // (`back`), and the lowest and highest rows relative to the band.
+            let (mut back, mut lowest, mut highest) = (0, 0, 0);
+            for (dj, _, _) in reads(update) {
+                back = back.max(-dj);
+                lowest = lowest.min(dj);
+                highest = highest.max(dj);
             }
-            let (mut lowest, mut highest) = (0, 0);
             for (stage, f) in sched.stages.iter().zip(stages) {
                 for (dj, _, _) in reads(f) {
-                    if stage.lead() + dj < 0 {
-                        return None;
-                    }
+                    back = back.max(-(stage.lead() + dj));
                     lowest = lowest.min(stage.window.rows.0 + dj);
                     highest = highest.max(stage.lead() + dj);
                 }
             }
+            let kept = if at_point && back == 0 { 0 } else { back + 1 };
             Some(Edges {
                 below: (-lowest) as usize,
                 above: highest as usize,
+                kept: kept as usize,
             })
         })
         .collect()

@@ -9,6 +9,7 @@
 
 use super::Generics;
 use super::emit::{Context, Emitter, Invariants, RowSlice, Source, in_place_output};
+use super::in_place::Edges;
 use super::liveness::Liveness;
 use super::names::{ModelNames, ident};
 use crate::module::Integrator;
@@ -353,22 +354,36 @@ fn row_at(base: &Ident, dj: i32) -> TokenStream {
     }
 }
 
+/// The names, in the sweep, of the old rows and the new row of a slot overwritten
+/// in place with kept rows, around the update loop's call.
+pub fn split_names(names: &ModelNames, slot: u32) -> (Ident, Ident) {
+    let f = &names.slots[slot as usize];
+    (format_ident!("{f}_old"), format_ident!("{f}_new"))
+}
+
 /// Arguments for a call of `f` computing row `r` (an `isize` expression). In the
-/// sweep, `in_place` marks the slots it overwrites in place: their rows come from
-/// the band (`rt::bands::InPlace`).
+/// sweep, `plan` says which slots it overwrites in place: their rows come from the
+/// band (`rt::bands::InPlace`), and in the update loop's call (`update`) those with
+/// kept rows from its split into old rows and the new row.
 pub fn call_args(
     names: &ModelNames,
     f: &RowFn,
     r: &Ident,
     band_offset: Option<&Ident>,
-    in_place: &[bool],
+    plan: &[Option<Edges>],
+    update: bool,
 ) -> Vec<TokenStream> {
     let mut args = Vec::new();
-    let overwritten = |slot: u32| in_place.get(slot as usize).copied().unwrap_or(false);
+    let edges = |slot: u32| plan.get(slot as usize).copied().flatten();
+    let split = |slot: u32| update && edges(slot).is_some_and(|e| e.kept > 0);
     for s in f.slices.iter().filter(|s| !s.in_place) {
         let row = row_at(r, s.dj);
         args.push(match s.source {
-            Source::Slot(slot) if overwritten(slot) => {
+            Source::Slot(slot) if split(slot) => {
+                let old = split_names(names, slot).0;
+                quote! { #old.row(#row) }
+            }
+            Source::Slot(slot) if edges(slot).is_some() => {
                 let field = &names.slots[slot as usize];
                 quote! { band.#field.row(#row) }
             }
@@ -384,7 +399,11 @@ pub fn call_args(
     }
     for (_, o) in &f.outputs {
         args.push(match *o {
-            Output::Slot(slot) if overwritten(slot) => {
+            Output::Slot(slot) if split(slot) => {
+                let new = split_names(names, slot).1;
+                quote! { #new }
+            }
+            Output::Slot(slot) if edges(slot).is_some() => {
                 let field = &names.slots[slot as usize];
                 quote! { band.#field.row_mut(#r) }
             }
@@ -441,9 +460,14 @@ pub fn sweep_band(
     stages: &[RowFn],
     update: &RowFn,
     live: &Liveness,
-    plan: &[Option<super::in_place::Edges>],
+    plan: &[Option<Edges>],
 ) -> TokenStream {
     let in_place: Vec<bool> = plan.iter().map(Option::is_some).collect();
+    // Slots overwritten in place that keep old rows: each tick keeps row `j`
+    // before the loops run, and the update loop's call splits it off.
+    let kept: Vec<u32> = (0..plan.len() as u32)
+        .filter(|&k| plan[k as usize].is_some_and(|e| e.kept > 0))
+        .collect();
     let decl = &g.decl;
     let args_g = &g.args;
     let h = Literal::usize_unsuffixed(sched.halo);
@@ -466,7 +490,7 @@ pub fn sweep_band(
             ring_names.push(ring);
         }
         let name = &f.name;
-        let args = call_args(names, f, &r, None, &in_place);
+        let args = call_args(names, f, &r, None, plan, false);
         let lead = row_at(&j, stage.lead());
         let first = row_at(&ident("j0"), stage.window.rows.0);
         let i0 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.0) as usize);
@@ -492,7 +516,22 @@ pub fn sweep_band(
             }
         });
     }
-    let update_args = call_args(names, update, &j, Some(&o), &in_place);
+    let update_args = call_args(names, update, &j, Some(&o), plan, true);
+    let keeps: Vec<TokenStream> = kept
+        .iter()
+        .map(|&k| {
+            let f = &names.slots[k as usize];
+            quote! { band.#f.keep(#j); }
+        })
+        .collect();
+    let splits: Vec<TokenStream> = kept
+        .iter()
+        .map(|&k| {
+            let f = &names.slots[k as usize];
+            let (old, new) = split_names(names, k);
+            quote! { let (#old, #new) = band.#f.split(#j); }
+        })
+        .collect();
     let free_params = if prog.traction_fields().is_empty() {
         TokenStream::new()
     } else {
@@ -554,10 +593,14 @@ pub fn sweep_band(
             let j1 = band.j1 as isize;
             let Rings { #(#ring_names,)* .. } = rings;
             for #j in (j0 - #prime)..j1 {
+                #(#keeps)*
                 #(#stage_calls)*
                 if #j >= j0 {
                     #offset
-                    update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
+                    {
+                        #(#splits)*
+                        update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
+                    }
                     #[doc = #edge_doc]
                     {
                         if let Some(edges) = edges {

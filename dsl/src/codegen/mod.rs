@@ -62,9 +62,10 @@ fn location(loc: crate::ast::Location) -> TokenStream {
     }
 }
 
-/// Per slot: whether the step of the fused schedule overwrites it in place (see
-/// `in_place`); evolved slots that are not are written to a second array.
-pub fn in_place_slots(prog: &Program, sched: &Schedule) -> Vec<bool> {
+/// Per slot: `Some(kept)` for an evolved slot, which the step overwrites in place
+/// keeping its last `kept` old rows in a ring (0: none needed); `None` for inputs
+/// (see `in_place`).
+pub fn in_place_slots(prog: &Program, sched: &Schedule) -> Vec<Option<usize>> {
     let names = ModelNames::new(prog);
     let g = generics(&names);
     let mut inv = Invariants::default();
@@ -74,7 +75,7 @@ pub fn in_place_slots(prog: &Program, sched: &Schedule) -> Vec<bool> {
         .collect();
     in_place_plan(prog, sched, &names, &g, &mut inv, &stages)
         .iter()
-        .map(Option::is_some)
+        .map(|e| e.map(|e| e.kept))
         .collect()
 }
 
@@ -109,8 +110,12 @@ pub fn generate(
         .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
         .collect();
     let plan = in_place_plan(prog, sched, &names, &g, &mut inv, &stages);
-    let in_place: Vec<bool> = plan.iter().map(Option::is_some).collect();
-    let update = kernel::update_row(prog, sched, &names, &g, &mut inv, &in_place);
+    // Slots read and written by the update loop through one row (nothing kept).
+    let direct: Vec<bool> = plan
+        .iter()
+        .map(|e| e.is_some_and(|e| e.kept == 0))
+        .collect();
+    let update = kernel::update_row(prog, sched, &names, &g, &mut inv, &direct);
     let derived_list: Vec<usize> = prog
         .intermediates
         .iter()
@@ -233,6 +238,14 @@ pub fn generate(
         .iter()
         .map(|&k| Literal::usize_unsuffixed(edge_rows(k).below))
         .collect();
+    let kept_rows: Vec<Literal> = in_place_slots
+        .iter()
+        .map(|&k| Literal::usize_unsuffixed(edge_rows(k).kept))
+        .collect();
+    let rings_kept: Vec<_> = in_place_fields
+        .iter()
+        .map(|f| format_ident!("kept_{f}"))
+        .collect();
     // Copies of the rows a band reads from its neighbours, for the slots that have any.
     let copies: Vec<TokenStream> = in_place_slots
         .iter()
@@ -295,7 +308,7 @@ pub fn generate(
             let d = Literal::usize_unsuffixed(d_index);
             let name = &f.name;
             let r = ident("j");
-            let call = kernel::call_args(&names, f, &r, None, &[]);
+            let call = kernel::call_args(&names, f, &r, None, &[], false);
             let mask = derived_mask(prog, derived_list[d_index], &r);
             quote! {
                 #d => {
@@ -392,15 +405,17 @@ pub fn generate(
             }
 
             /// Per band, for each slot overwritten in place: copies of the rows of
-            /// the neighbouring bands that it reads, taken before any band writes.
+            /// the neighbouring bands that it reads, taken before any band writes,
+            /// and the ring of its own old rows the loops still read (`kept_*`).
             struct Saved<T> {
                 #(#in_place_fields: Vec<T>,)*
+                #(#rings_kept: Vec<T>,)*
                 _float: std::marker::PhantomData<T>,
             }
 
             impl<T> Default for Saved<T> {
                 fn default() -> Self {
-                    Saved { #(#in_place_fields: Vec::new(),)* _float: std::marker::PhantomData }
+                    Saved { #(#in_place_fields: Vec::new(),)* #(#rings_kept: Vec::new(),)* _float: std::marker::PhantomData }
                 }
             }
 
@@ -499,7 +514,7 @@ pub fn generate(
                     let edges = self.edges.as_deref();
                     self.rings[..n_bands]
                         .par_iter_mut()
-                        .zip(self.saved[..n_bands].par_iter())
+                        .zip(self.saved[..n_bands].par_iter_mut())
                         #(.zip(rt::bands::par_bands(&mut self.next.#double_fields, rows)))*
                         #(.zip(#in_place_fields.par_chunks_mut(rows * stride)))*
                         .enumerate()
@@ -509,7 +524,7 @@ pub fn generate(
                                 j0,
                                 j1,
                                 #(#double_fields,)*
-                                #(#in_place_fields: rt::bands::InPlace::new(#in_place_fields, (#halo_below, #halo_above), &saved.#in_place_fields, j0, j1, ny, HALO, #edges_below),)*
+                                #(#in_place_fields: rt::bands::InPlace::new(#in_place_fields, (#halo_below, #halo_above), &saved.#in_place_fields, &mut saved.#rings_kept, j0, j1, ny, HALO, #edges_below, #kept_rows),)*
                             };
                             sweep_band #args(&now, &inv, #free_arg nx, stride, edges, rings, band)
                         });

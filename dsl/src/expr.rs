@@ -414,14 +414,16 @@ impl<L: Leaf> Arena<L> {
                 if let Some(r) = self.common_pow2(BinOp::Add, a, b) {
                     return r;
                 }
-                // x + p x = (p + 1) x for a positive power of two `p`: `p x` is
-                // exact, so both sides are the rounded (p + 1) x.
+                // x + p x = (p + 1) x for a power of two 1 <= p <= 2^52: `p x` is
+                // exact (scaling up; an overflow is infinite on both sides) and so
+                // is `p + 1`, so both sides are the rounded (p + 1) x. (A p below 1
+                // rounds a subnormal p x; above 2^52, p + 1 is not a double.)
                 for (x, px) in [(a, b), (b, a)] {
                     if let Node::Bin(BinOp::Mul, c, y) = *self.node(px)
                         && y == x
-                        && self
-                            .as_num(c)
-                            .is_some_and(|p| p > 0.0 && is_power_of_two(p))
+                        && self.as_num(c).is_some_and(|p| {
+                            (1.0..=4_503_599_627_370_496.0).contains(&p) && is_power_of_two(p)
+                        })
                     {
                         let k = self.num(self.as_num(c).unwrap_or(0.0) + 1.0);
                         return self.bin(BinOp::Mul, k, x);
@@ -938,6 +940,11 @@ mod tests {
         let z = a.leaf(X("z"));
         let two = a.num(2.0);
         let four = a.num(4.0);
+        // Not for a power of two below 1: 0.5 x rounds a subnormal x.
+        let half = a.num(0.5);
+        let hx = a.mul(half, x);
+        let s_half = a.add(x, hx);
+        assert_ne!(a.display(s_half, &N), "1.5 * x");
         // x + 2 x = 3 x, and 4 (x + 2 x) = 12 x (the 12 p^2 of g'(p)).
         let tx = a.mul(two, x);
         let s = a.add(x, tx);

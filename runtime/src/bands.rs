@@ -81,6 +81,9 @@ pub struct InPlace<'a, T> {
     ring: &'a mut [T],
     /// Rows `j0..=kept_to` are read from the ring.
     kept_to: isize,
+    /// The highest row written so far (debug builds check that no loop reads a
+    /// rewritten row as old: a planning mistake shows in the tests).
+    rewritten_to: isize,
     fixed: Fixed<'a, T>,
 }
 
@@ -168,11 +171,19 @@ impl<'a, T: Real> InPlace<'a, T> {
         kept: usize,
     ) -> Self {
         let stride = rows.len() / (j1 - j0);
-        ring.resize(kept * stride, T::zero());
+        // Debug builds start the ring as NaN, so that a read of a row never kept
+        // shows in the results (as `RowRing` does).
+        let fill = if cfg!(debug_assertions) {
+            T::lit(f64::NAN)
+        } else {
+            T::zero()
+        };
+        ring.resize(kept * stride, fill);
         InPlace {
             rows,
             ring: ring.as_mut_slice(),
             kept_to: j0 as isize - 1,
+            rewritten_to: j0 as isize - 1,
             fixed: Fixed {
                 below: halo_rows.0,
                 above: halo_rows.1,
@@ -191,6 +202,10 @@ impl<'a, T: Real> InPlace<'a, T> {
     /// Old row `r`, as a stage reads it before the update loop of this tick.
     #[inline]
     pub fn row(&self, r: isize) -> &[T] {
+        debug_assert!(
+            !(self.kept_to < r && r <= self.rewritten_to && r >= self.fixed.j0),
+            "row {r} was rewritten by the update loop and is read as an old row"
+        );
         let band_from = self.kept_to + 1;
         let start = ((band_from - self.fixed.j0) as usize) * self.fixed.stride;
         OldRows {
@@ -224,6 +239,7 @@ impl<'a, T: Real> InPlace<'a, T> {
         let f = self.fixed;
         debug_assert!(f.kept > 0 && self.kept_to == j, "row {j} was not kept");
         let s = f.stride;
+        self.rewritten_to = self.rewritten_to.max(j);
         let (_, rest) = self.rows.split_at_mut((j - f.j0) as usize * s);
         let (row, upper) = rest.split_at_mut(s);
         let old = OldRows {
@@ -243,6 +259,7 @@ impl<'a, T: Real> InPlace<'a, T> {
             self.fixed.j0 <= r && r < self.fixed.j1,
             "row {r} is not in this band"
         );
+        self.rewritten_to = self.rewritten_to.max(r);
         let k = (r - self.fixed.j0) as usize;
         &mut self.rows[k * s..(k + 1) * s]
     }
@@ -315,5 +332,19 @@ mod tests {
         assert_eq!(rows.row(5), old.row(5));
         assert_eq!(rows.row(6), old.row(6));
         assert!(rows.row_mut(5).iter().all(|&v| v == 7.0));
+    }
+
+    /// Debug builds refuse to read a rewritten row as old (a planning mistake).
+    #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "rewritten")]
+    fn reading_a_rewritten_row_that_was_not_kept_panics_in_debug_builds() {
+        let grid = Grid::new(3, 8, 1.0, 1.0);
+        let mut f = Field::<f64>::zeros(&grid, Location::Cell, 1);
+        let (lo, interior, hi) = split_halo_rows(&mut f);
+        let mut ring = Vec::new();
+        let mut rows = InPlace::new(interior, (lo, hi), &[], &mut ring, 0, 8, 8, 1, 0, 0);
+        rows.row_mut(2).fill(1.0);
+        let _ = rows.row(2);
     }
 }

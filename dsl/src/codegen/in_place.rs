@@ -14,7 +14,8 @@
 //! - otherwise the sweep copies each old row into a ring of `kept` rows just
 //!   before the update loop rewrites it, and the loops read the rows up to `j` from
 //!   there: `kept` is one more than the furthest row below `j` that a loop reads
-//!   (the Laplacian of `phi` reads rows `j - 1 ..= j + 1`: two rows kept).
+//!   (the Laplacian of `phi` reads rows `j - 1 ..= j + 1`: two rows kept; an update
+//!   reading row `j` beside the point only, `[-1, 0]`, keeps that one row).
 //!
 //! Bands run in parallel, so the rows a band reads from its neighbours' ranges are
 //! copied before any band writes (`rt::bands::save_edges`): the `below` rows under

@@ -354,13 +354,6 @@ fn row_at(base: &Ident, dj: i32) -> TokenStream {
     }
 }
 
-/// The names, in the sweep, of the old rows and the new row of a slot overwritten
-/// in place with kept rows, around the update loop's call.
-pub fn split_names(names: &ModelNames, slot: u32) -> (Ident, Ident) {
-    let f = &names.slots[slot as usize];
-    (format_ident!("{f}_old"), format_ident!("{f}_new"))
-}
-
 /// Arguments for a call of `f` computing row `r` (an `isize` expression). In the
 /// sweep, `plan` says which slots it overwrites in place: their rows come from the
 /// band (`rt::bands::InPlace`), and in the update loop's call (`update`) those with
@@ -380,7 +373,7 @@ pub fn call_args(
         let row = row_at(r, s.dj);
         args.push(match s.source {
             Source::Slot(slot) if split(slot) => {
-                let old = split_names(names, slot).0;
+                let old = &names.in_place[slot as usize].old;
                 quote! { #old.row(#row) }
             }
             Source::Slot(slot) if edges(slot).is_some() => {
@@ -400,7 +393,7 @@ pub fn call_args(
     for (_, o) in &f.outputs {
         args.push(match *o {
             Output::Slot(slot) if split(slot) => {
-                let new = split_names(names, slot).1;
+                let new = &names.in_place[slot as usize].new;
                 quote! { #new }
             }
             Output::Slot(slot) if edges(slot).is_some() => {
@@ -528,7 +521,8 @@ pub fn sweep_band(
         .iter()
         .map(|&k| {
             let f = &names.slots[k as usize];
-            let (old, new) = split_names(names, k);
+            let n = &names.in_place[k as usize];
+            let (old, new) = (&n.old, &n.new);
             quote! { let (#old, #new) = band.#f.split(#j); }
         })
         .collect();

@@ -225,13 +225,22 @@ pub fn generate(
         .filter(|&k| plan[k].is_none())
         .map(|k| slot_fields[k].clone())
         .collect();
-    let halo_below: Vec<_> = in_place_fields
+    let local = |k: &usize| &names.in_place[*k];
+    let halo_below: Vec<_> = in_place_slots
         .iter()
-        .map(|f| format_ident!("{f}_below"))
+        .map(|k| local(k).below.clone())
         .collect();
-    let halo_above: Vec<_> = in_place_fields
+    let halo_above: Vec<_> = in_place_slots
         .iter()
-        .map(|f| format_ident!("{f}_above"))
+        .map(|k| local(k).above.clone())
+        .collect();
+    let interior_rows: Vec<_> = in_place_slots
+        .iter()
+        .map(|k| local(k).rows.clone())
+        .collect();
+    let saved_rows: Vec<_> = in_place_slots
+        .iter()
+        .map(|k| local(k).saved.clone())
         .collect();
     let edge_rows = |k: usize| plan[k].expect("slot in place");
     let edges_below: Vec<Literal> = in_place_slots
@@ -242,9 +251,9 @@ pub fn generate(
         .iter()
         .map(|&k| Literal::usize_unsuffixed(edge_rows(k).kept))
         .collect();
-    let rings_kept: Vec<_> = in_place_fields
+    let rings_kept: Vec<_> = in_place_slots
         .iter()
-        .map(|f| format_ident!("kept_{f}"))
+        .map(|k| local(k).kept.clone())
         .collect();
     // Copies of the rows a band reads from its neighbours, for the slots that have any.
     let copies: Vec<TokenStream> = in_place_slots
@@ -254,7 +263,8 @@ pub fn generate(
             let f = &slot_fields[k];
             let below = Literal::usize_unsuffixed(edge_rows(k).below);
             let above = Literal::usize_unsuffixed(edge_rows(k).above);
-            quote! { rt::bands::save_edges(&now.#f, &mut saved.#f, j0, j1, #below, #above); }
+            let saved = &local(&k).saved;
+            quote! { rt::bands::save_edges(&now.#f, &mut saved.#saved, j0, j1, #below, #above); }
         })
         .collect();
     let save_edges = (!copies.is_empty()).then(|| {
@@ -274,7 +284,7 @@ pub fn generate(
     // iterators in `advance`.
     let band_pattern = double_fields
         .iter()
-        .chain(&in_place_fields)
+        .chain(&interior_rows)
         .fold(quote! { (rings, saved) }, |acc, f| quote! { (#acc, #f) });
     let slot_docs: Vec<String> = prog
         .slots
@@ -391,8 +401,9 @@ pub fn generate(
                 #(#[doc = #slot_docs] pub #slot_fields: rt::Field<T>,)*
             }
 
-            /// The next state of the evolved slots the step writes to a second array
-            /// (the others it overwrites in place).
+            /// Second arrays for evolved slots the step does not overwrite in place:
+            /// none today (`in_place::plan` places every one), kept for a plan that
+            /// leaves a slot out.
             struct Next<T> {
                 #(#double_fields: rt::Field<T>,)*
                 _float: std::marker::PhantomData<T>,
@@ -408,14 +419,14 @@ pub fn generate(
             /// the neighbouring bands that it reads, taken before any band writes,
             /// and the ring of its own old rows the loops still read (`kept_*`).
             struct Saved<T> {
-                #(#in_place_fields: Vec<T>,)*
+                #(#saved_rows: Vec<T>,)*
                 #(#rings_kept: Vec<T>,)*
                 _float: std::marker::PhantomData<T>,
             }
 
             impl<T> Default for Saved<T> {
                 fn default() -> Self {
-                    Saved { #(#in_place_fields: Vec::new(),)* #(#rings_kept: Vec::new(),)* _float: std::marker::PhantomData }
+                    Saved { #(#saved_rows: Vec::new(),)* #(#rings_kept: Vec::new(),)* _float: std::marker::PhantomData }
                 }
             }
 
@@ -490,9 +501,8 @@ pub fn generate(
                 }
 
                 /// Advances every evolved field from `t` by `dt`: one sweep over row
-                /// bands in parallel, which overwrites the slots updated in place and
-                /// writes the others to their second arrays, which then become the
-                /// current ones.
+                /// bands in parallel that overwrites the state in place (after a pass
+                /// that copies the rows each band reads from its neighbours).
                 pub fn advance(&mut self, t: f64, dt: f64) {
                     let inv = invariants #args(&self.params, &self.grid, t, dt);
                     let (nx, ny) = (self.grid.nx, self.grid.ny);
@@ -508,7 +518,7 @@ pub fn generate(
                         self.saved.resize_with(n_bands, Saved::default);
                     }
                     #save_edges
-                    #(let (#halo_below, #in_place_fields, #halo_above) = rt::bands::split_halo_rows(&mut self.now.#in_place_fields);)*
+                    #(let (#halo_below, #interior_rows, #halo_above) = rt::bands::split_halo_rows(&mut self.now.#in_place_fields);)*
                     let now = Now { #(#read_fields: &self.now.#read_fields,)* _float: std::marker::PhantomData };
                     #free_let
                     let edges = self.edges.as_deref();
@@ -516,7 +526,7 @@ pub fn generate(
                         .par_iter_mut()
                         .zip(self.saved[..n_bands].par_iter_mut())
                         #(.zip(rt::bands::par_bands(&mut self.next.#double_fields, rows)))*
-                        #(.zip(#in_place_fields.par_chunks_mut(rows * stride)))*
+                        #(.zip(#interior_rows.par_chunks_mut(rows * stride)))*
                         .enumerate()
                         .for_each(|(b, #band_pattern)| {
                             let (j0, j1) = (b * rows, ((b + 1) * rows).min(ny));
@@ -524,7 +534,7 @@ pub fn generate(
                                 j0,
                                 j1,
                                 #(#double_fields,)*
-                                #(#in_place_fields: rt::bands::InPlace::new(#in_place_fields, (#halo_below, #halo_above), &saved.#in_place_fields, &mut saved.#rings_kept, j0, j1, ny, HALO, #edges_below, #kept_rows),)*
+                                #(#in_place_fields: rt::bands::InPlace::new(#interior_rows, (#halo_below, #halo_above), &saved.#saved_rows, &mut saved.#rings_kept, j0, j1, ny, HALO, #edges_below, #kept_rows),)*
                             };
                             sweep_band #args(&now, &inv, #free_arg nx, stride, edges, rings, band)
                         });

@@ -15,7 +15,7 @@ const RUST_KEYWORDS: &[&str] = &[
 /// Names the generator itself uses inside kernels.
 const INTERNAL: &[&str] = &[
     "i", "i0", "i1", "j", "j0", "j1", "r", "o", "inv", "now", "band", "stride", "nx", "ny", "T",
-    "rt", "dt", "t",
+    "rt", "dt", "t", "b", "rings", "saved", "edges", "free", "rows", "n_bands",
 ];
 
 /// `u.x` -> `u_x`; anything that is not an identifier character becomes `_`.
@@ -128,6 +128,24 @@ pub struct ModelNames {
     pub params: Vec<Ident>,
     /// The model type (`Fracture`).
     pub type_name: Ident,
+    /// Per slot, the names the step gives it when it overwrites it in place.
+    pub in_place: Vec<InPlaceNames>,
+}
+
+/// The names of one slot overwritten in place (`codegen::in_place`): locals of the
+/// sweep and of `advance`, kept apart from the slot and ring names they sit beside,
+/// and the fields of the band's `Saved` rows.
+pub struct InPlaceNames {
+    /// `advance`: the halo rows below and above, and the interior rows.
+    pub below: Ident,
+    pub above: Ident,
+    pub rows: Ident,
+    /// The sweep: the old rows and the new row around the update loop's call.
+    pub old: Ident,
+    pub new: Ident,
+    /// `Saved` fields: the neighbours' rows and the ring of kept rows.
+    pub saved: Ident,
+    pub kept: Ident,
 }
 
 impl ModelNames {
@@ -161,7 +179,32 @@ impl ModelNames {
         {
             ty.push_str("Model");
         }
+        let slots: Vec<Ident> = slots;
+        let rings: Vec<Ident> = rings;
+        let mut locals = Namer::new();
+        for n in slots.iter().chain(&rings) {
+            locals.reserve(n);
+        }
+        let mut saved_fields = Namer::reserving(&["_float"]);
+        let saved: Vec<Ident> = slots
+            .iter()
+            .map(|f| saved_fields.fresh(&f.to_string()))
+            .collect();
+        let in_place = slots
+            .iter()
+            .zip(saved)
+            .map(|(f, saved)| InPlaceNames {
+                below: locals.fresh(&format!("{f}_below")),
+                above: locals.fresh(&format!("{f}_above")),
+                rows: locals.fresh(&format!("{f}_rows")),
+                old: locals.fresh(&format!("{f}_old")),
+                new: locals.fresh(&format!("{f}_new")),
+                saved,
+                kept: saved_fields.fresh(&format!("kept_{f}")),
+            })
+            .collect();
         ModelNames {
+            in_place,
             slots,
             rings,
             derived,

@@ -136,15 +136,19 @@ pub struct ModelNames {
 /// sweep and of `advance`, kept apart from the slot and ring names they sit beside,
 /// and the fields of the band's `Saved` rows.
 pub struct InPlaceNames {
-    /// `advance`: the halo rows below and above, and the interior rows.
+    /// `advance`: the halo rows below row 0.
     pub below: Ident,
+    /// `advance`: the halo rows above the last row.
     pub above: Ident,
+    /// `advance`: the interior rows, cut into bands.
     pub rows: Ident,
-    /// The sweep: the old rows and the new row around the update loop's call.
+    /// The sweep: the old rows beside the update loop's call.
     pub old: Ident,
+    /// The sweep: the row the update loop's call writes.
     pub new: Ident,
-    /// `Saved` fields: the neighbours' rows and the ring of kept rows.
+    /// `Saved` field: the rows of the neighbouring bands.
     pub saved: Ident,
+    /// `Saved` field: the ring of kept old rows.
     pub kept: Ident,
 }
 

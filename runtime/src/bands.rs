@@ -10,16 +10,6 @@ pub fn band_rows(ny: usize) -> usize {
     (ny / (4 * threads)).clamp(4, 64).min(ny.max(1))
 }
 
-/// The interior rows of `field` cut into bands of `rows` rows (the last may be
-/// shorter), each a mutable slice of whole array rows, as a parallel iterator
-/// (nothing is allocated: the step zips one of these per evolved field).
-pub fn par_bands<T: Real>(field: &mut Field<T>, rows: usize) -> rayon::slice::ChunksMut<'_, T> {
-    use rayon::slice::ParallelSliceMut;
-    let ny = field.ny();
-    let stride = field.stride();
-    field.rows_mut(0, ny).par_chunks_mut(rows * stride)
-}
-
 /// The last few rows of an intermediate, reused in a ring as the sweep moves up:
 /// row `r` lives in slot `r mod rows`. Rows have the layout of field rows.
 ///

@@ -111,8 +111,9 @@ fn assemble(
 }
 
 /// The update loop: every update at one row. The slots `in_place` marks are read at
-/// the point and written through one parameter (`io_<slot>`), the others written to
-/// the new state (`out_<slot>`).
+/// the point and written through one parameter (`io_<slot>`); the others are read
+/// from their row slices and written to `out_<slot>` (in the sweep, the old rows
+/// and the new row of a slot that keeps old rows).
 pub fn update_row(
     prog: &Program,
     sched: &Schedule,
@@ -362,7 +363,6 @@ pub fn call_args(
     names: &ModelNames,
     f: &RowFn,
     r: &Ident,
-    band_offset: Option<&Ident>,
     plan: &[Option<Edges>],
     update: bool,
 ) -> Vec<TokenStream> {
@@ -396,14 +396,10 @@ pub fn call_args(
                 let new = &names.in_place[slot as usize].new;
                 quote! { #new }
             }
-            Output::Slot(slot) if edges(slot).is_some() => {
-                let field = &names.slots[slot as usize];
-                quote! { band.#field.row_mut(#r) }
-            }
+            // Every evolved slot is overwritten in place (`in_place::plan`).
             Output::Slot(slot) => {
                 let field = &names.slots[slot as usize];
-                let off = band_offset.expect("update outputs are band rows");
-                quote! { &mut band.#field[#off..#off + stride] }
+                quote! { band.#field.row_mut(#r) }
             }
             Output::Ring(k) => {
                 let ring = names.rings[k as usize].clone();
@@ -455,7 +451,6 @@ pub fn sweep_band(
     live: &Liveness,
     plan: &[Option<Edges>],
 ) -> TokenStream {
-    let in_place: Vec<bool> = plan.iter().map(Option::is_some).collect();
     // Slots overwritten in place that keep old rows: each tick keeps row `j`
     // before the loops run, and the update loop's call splits it off.
     let kept: Vec<u32> = (0..plan.len() as u32)
@@ -466,7 +461,6 @@ pub fn sweep_band(
     let h = Literal::usize_unsuffixed(sched.halo);
     let r = ident("r");
     let j = ident("j");
-    let o = ident("o");
     let mut rings = Vec::new();
     let mut ring_names = Vec::new();
     let mut stage_calls = Vec::new();
@@ -483,7 +477,7 @@ pub fn sweep_band(
             ring_names.push(ring);
         }
         let name = &f.name;
-        let args = call_args(names, f, &r, None, plan, false);
+        let args = call_args(names, f, &r, plan, false);
         let lead = row_at(&j, stage.lead());
         let first = row_at(&ident("j0"), stage.window.rows.0);
         let i0 = Literal::usize_unsuffixed((sched.halo as i32 + stage.window.cols.0) as usize);
@@ -509,7 +503,7 @@ pub fn sweep_band(
             }
         });
     }
-    let update_args = call_args(names, update, &j, Some(&o), plan, true);
+    let update_args = call_args(names, update, &j, plan, true);
     let keeps: Vec<TokenStream> = kept
         .iter()
         .map(|&k| {
@@ -541,13 +535,8 @@ pub fn sweep_band(
         .iter()
         .map(|&k| {
             let f = &names.slots[k];
-            let row = if in_place[k] {
-                quote! { band.#f.row_mut(#j) }
-            } else {
-                quote! { &mut band.#f[#o..#o + stride] }
-            };
             let k = Literal::usize_unsuffixed(k);
-            quote! { edges.fill(#k, #j as usize, #row); }
+            quote! { edges.fill(#k, #j as usize, band.#f.row_mut(#j)); }
         })
         .collect();
     let edge_doc = format!(
@@ -558,11 +547,6 @@ pub fn sweep_band(
             .collect::<Vec<_>>()
             .join(", ")
     );
-    // The offset of row `j` in the band's rows of the new state, where one is written.
-    let offset = evolved
-        .iter()
-        .any(|&k| !in_place[k])
-        .then(|| quote! { let #o = (#j - j0) as usize * stride; });
     quote! {
         /// The row buffers of one band. The model keeps one set per band from step
         /// to step, so the time loop allocates nothing.
@@ -590,7 +574,6 @@ pub fn sweep_band(
                 #(#keeps)*
                 #(#stage_calls)*
                 if #j >= j0 {
-                    #offset
                     {
                         #(#splits)*
                         update_row #args_g(#h, nx + #h, inv, #(#update_args),*);

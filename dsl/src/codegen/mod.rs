@@ -22,7 +22,7 @@ use crate::stencil::{Constraint, Origin, Program, StId};
 use emit::{Invariants, number};
 use names::{ModelNames, field_name, ident};
 use proc_macro2::{Literal, TokenStream};
-use quote::{format_ident, quote};
+use quote::quote;
 
 /// The generic parameters of everything that depends on the switches.
 pub struct Generics {
@@ -206,17 +206,11 @@ pub fn generate(
     let evolved: Vec<usize> = (0..prog.slots.len())
         .filter(|&k| prog.slots[k].kind != SlotKind::Input)
         .collect();
-    let double: Vec<usize> = evolved
-        .iter()
-        .copied()
-        .filter(|&k| plan[k].is_none())
-        .collect();
     let in_place_slots: Vec<usize> = evolved
         .iter()
         .copied()
         .filter(|&k| plan[k].is_some())
         .collect();
-    let double_fields: Vec<_> = double.iter().map(|&k| slot_fields[k].clone()).collect();
     let in_place_fields: Vec<_> = in_place_slots
         .iter()
         .map(|&k| slot_fields[k].clone())
@@ -226,35 +220,38 @@ pub fn generate(
         .map(|k| slot_fields[k].clone())
         .collect();
     let local = |k: &usize| &names.in_place[*k];
-    let halo_below: Vec<_> = in_place_slots
-        .iter()
-        .map(|k| local(k).below.clone())
-        .collect();
-    let halo_above: Vec<_> = in_place_slots
-        .iter()
-        .map(|k| local(k).above.clone())
-        .collect();
-    let interior_rows: Vec<_> = in_place_slots
-        .iter()
-        .map(|k| local(k).rows.clone())
-        .collect();
+    let edge_rows = |k: usize| plan[k].expect("slot in place");
     let saved_rows: Vec<_> = in_place_slots
         .iter()
         .map(|k| local(k).saved.clone())
-        .collect();
-    let edge_rows = |k: usize| plan[k].expect("slot in place");
-    let edges_below: Vec<Literal> = in_place_slots
-        .iter()
-        .map(|&k| Literal::usize_unsuffixed(edge_rows(k).below))
-        .collect();
-    let kept_rows: Vec<Literal> = in_place_slots
-        .iter()
-        .map(|&k| Literal::usize_unsuffixed(edge_rows(k).kept))
         .collect();
     let rings_kept: Vec<_> = in_place_slots
         .iter()
         .map(|k| local(k).kept.clone())
         .collect();
+    let interior_rows: Vec<_> = in_place_slots
+        .iter()
+        .map(|k| local(k).rows.clone())
+        .collect();
+    // Per slot in place: its halo rows and interior rows split apart, and its rows
+    // in one band.
+    let (splits, band_rows): (Vec<TokenStream>, Vec<TokenStream>) = in_place_slots
+        .iter()
+        .map(|&k| {
+            let f = &slot_fields[k];
+            let n = local(&k);
+            let (below, above, rows, saved, ring) = (&n.below, &n.above, &n.rows, &n.saved, &n.kept);
+            let e = edge_rows(k);
+            let (edges_below, kept) = (
+                Literal::usize_unsuffixed(e.below),
+                Literal::usize_unsuffixed(e.kept),
+            );
+            (
+                quote! { let (#below, #rows, #above) = rt::bands::split_halo_rows(&mut self.now.#f); },
+                quote! { #f: rt::bands::InPlace::new(#rows, (#below, #above), &saved.#saved, &mut saved.#ring, j0, j1, ny, HALO, #edges_below, #kept), },
+            )
+        })
+        .unzip();
     // Copies of the rows a band reads from its neighbours, for the slots that have any.
     let copies: Vec<TokenStream> = in_place_slots
         .iter()
@@ -282,9 +279,8 @@ pub fn generate(
     });
     // `((((rings, saved), phi), ux), uy)`: the items of the zip of the band
     // iterators in `advance`.
-    let band_pattern = double_fields
+    let band_pattern = interior_rows
         .iter()
-        .chain(&interior_rows)
         .fold(quote! { (rings, saved) }, |acc, f| quote! { (#acc, #f) });
     let slot_docs: Vec<String> = prog
         .slots
@@ -301,13 +297,6 @@ pub fn generate(
             quote! { alloc(#k, #loc) }
         })
         .collect();
-    let next_allocs: Vec<TokenStream> = double
-        .iter()
-        .map(|&k| {
-            let loc = location(prog.slots[k].location);
-            quote! { rt::Field::zeros(&grid, #loc, HALO) }
-        })
-        .collect();
     let slot_indices: Vec<Literal> = (0..prog.slots.len())
         .map(Literal::usize_unsuffixed)
         .collect();
@@ -318,7 +307,7 @@ pub fn generate(
             let d = Literal::usize_unsuffixed(d_index);
             let name = &f.name;
             let r = ident("j");
-            let call = kernel::call_args(&names, f, &r, None, &[], false);
+            let call = kernel::call_args(&names, f, &r, &[], false);
             let mask = derived_mask(prog, derived_list[d_index], &r);
             quote! {
                 #d => {
@@ -401,14 +390,6 @@ pub fn generate(
                 #(#[doc = #slot_docs] pub #slot_fields: rt::Field<T>,)*
             }
 
-            /// Second arrays for evolved slots the step does not overwrite in place:
-            /// none today (`in_place::plan` places every one), kept for a plan that
-            /// leaves a slot out.
-            struct Next<T> {
-                #(#double_fields: rt::Field<T>,)*
-                _float: std::marker::PhantomData<T>,
-            }
-
             /// The arrays the sweep reads and does not write.
             struct Now<'a, T> {
                 #(#read_fields: &'a rt::Field<T>,)*
@@ -430,12 +411,10 @@ pub fn generate(
                 }
             }
 
-            /// One band of rows of the new state, written by one task: rows of the
-            /// second arrays, or of the slots overwritten in place.
+            /// One band of rows of the state, overwritten in place by one task.
             struct Band<'a, T> {
                 j0: usize,
                 j1: usize,
-                #(#double_fields: &'a mut [T],)*
                 #(#in_place_fields: rt::bands::InPlace<'a, T>,)*
             }
 
@@ -454,7 +433,6 @@ pub fn generate(
                 switches: [bool; #n_sw],
                 #free_member
                 now: State<T>,
-                next: Next<T>,
                 /// Row buffers, one set per band, kept from step to step.
                 rings: Vec<Rings<T>>,
                 /// Rows each band reads from its neighbours, one set per band.
@@ -481,7 +459,6 @@ pub fn generate(
                         switches: [#(#sw_idents),*],
                         #free_init
                         now: State { #(#slot_fields: #allocs,)* },
-                        next: Next { #(#double_fields: #next_allocs,)* _float: std::marker::PhantomData },
                         rings: Vec::new(),
                         saved: Vec::new(),
                         edges: None,
@@ -518,14 +495,13 @@ pub fn generate(
                         self.saved.resize_with(n_bands, Saved::default);
                     }
                     #save_edges
-                    #(let (#halo_below, #interior_rows, #halo_above) = rt::bands::split_halo_rows(&mut self.now.#in_place_fields);)*
+                    #(#splits)*
                     let now = Now { #(#read_fields: &self.now.#read_fields,)* _float: std::marker::PhantomData };
                     #free_let
                     let edges = self.edges.as_deref();
                     self.rings[..n_bands]
                         .par_iter_mut()
                         .zip(self.saved[..n_bands].par_iter_mut())
-                        #(.zip(rt::bands::par_bands(&mut self.next.#double_fields, rows)))*
                         #(.zip(#interior_rows.par_chunks_mut(rows * stride)))*
                         .enumerate()
                         .for_each(|(b, #band_pattern)| {
@@ -533,12 +509,10 @@ pub fn generate(
                             let band = Band {
                                 j0,
                                 j1,
-                                #(#double_fields,)*
-                                #(#in_place_fields: rt::bands::InPlace::new(#interior_rows, (#halo_below, #halo_above), &saved.#saved_rows, &mut saved.#rings_kept, j0, j1, ny, HALO, #edges_below, #kept_rows),)*
+                                #(#band_rows)*
                             };
                             sweep_band #args(&now, &inv, #free_arg nx, stride, edges, rings, band)
                         });
-                    #(std::mem::swap(&mut self.now.#double_fields, &mut self.next.#double_fields);)*
                     self.edges_done = self.edges.is_some();
                 }
             }

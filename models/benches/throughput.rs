@@ -11,8 +11,9 @@
 //! `ndarray` version and the reference interpreter. One cell-update advances every
 //! field of one cell and its vertex by one step. The roofline bound: the fused
 //! chapter-3 step must read `ux uy vx vy phi` and write them once, 80 bytes per
-//! cell-update in f64 (40 in f32); the triad `a = b + s c` over arrays as large as
-//! the state gives the bandwidth.
+//! cell-update in f64 (40 in f32); the triad `a = b + s c` over three arrays
+//! together as large as the state (the working set of a step) gives the bandwidth,
+//! and a triad six times as large the bandwidth from memory beside it.
 //!
 //! `SIZES=200x100,1600x800` replaces the two grid sizes; `WARM=N` the steps taken
 //! before timing; `FTZ=1` flushes subnormals to zero in the timed threads, as
@@ -275,10 +276,15 @@ fn main() {
                     load(&mut *m.model, &state);
                     kernels.push(Timed::new("generated fused", "f32", per, m));
                 }
-                // Bandwidth at the size of the state: 5 evolved slots and their
-                // next values, f64, with halos.
-                let mut triad = Triad::new(10 * (nx + 2) * (ny + 2));
-                let mut bandwidth = Vec::new();
+                // Bandwidth at the working set of the step: the three arrays
+                // together as large as the state it overwrites (every allocated
+                // slot of the fused f64 model, halos included). A triad six times
+                // as large (beyond the last-level cache here) stands beside it: the
+                // bound if the state had to come from memory.
+                let state_len: usize = state.iter().flatten().map(|f| f.array().len()).sum();
+                let mut triad = Triad::new(state_len / 3);
+                let mut far = Triad::new(2 * state_len);
+                let (mut bandwidth, mut bandwidth_far) = (Vec::new(), Vec::new());
                 for round in 0..ROUNDS {
                     for k in kernels.iter_mut() {
                         (k.step)(round * (k.per_round + 1));
@@ -291,6 +297,10 @@ fn main() {
                     triad.once();
                     for _ in 0..3 {
                         bandwidth.push(triad.once());
+                    }
+                    far.once();
+                    for _ in 0..3 {
+                        bandwidth_far.push(far.once());
                     }
                 }
                 let mut fused = f64::NAN;
@@ -318,13 +328,15 @@ fn main() {
                         cells,
                     });
                 }
-                roof.push((
-                    format!("{nx}x{ny}"),
+                roof.push(Roof {
+                    size: format!("{nx}x{ny}"),
                     threads,
-                    median(&mut bandwidth),
+                    state_bytes: 8 * state_len,
+                    bandwidth: median(&mut bandwidth),
+                    bandwidth_far: median(&mut bandwidth_far),
                     fused,
                     cells,
-                ));
+                });
             });
         }
     }
@@ -423,7 +435,22 @@ fn interpreter(s: &Scene, state: &[Option<stagger_runtime::Field<f64>>]) -> f64 
     t[1]
 }
 
-fn print_table(rows: &[Row], roof: &[(String, usize, f64, f64, usize)]) {
+/// The roofline figures of one size and thread count.
+struct Roof {
+    size: String,
+    threads: usize,
+    /// Bytes of the fused f64 model's state (the working set of a step).
+    state_bytes: usize,
+    /// Triad bytes per second with the arrays together as large as the state.
+    bandwidth: f64,
+    /// The same with arrays six times as large (from memory).
+    bandwidth_far: f64,
+    /// Seconds per step of the fused f64 kernel.
+    fused: f64,
+    cells: usize,
+}
+
+fn print_table(rows: &[Row], roof: &[Roof]) {
     println!(
         "| grid | threads | kernel | precision | ms per step | cell-updates/s | vs hand-written |"
     );
@@ -450,16 +477,22 @@ fn print_table(rows: &[Row], roof: &[(String, usize, f64, f64, usize)]) {
     }
     println!();
     println!(
-        "| grid | threads | triad GB/s | bound at 80 B/cell-update | fused f64 achieved | fraction of bound |"
+        "| grid | threads | state MB | triad GB/s (state-sized) | bound at 80 B/cell-update | fused f64 achieved | fraction of bound | triad GB/s (6x the state) | fraction of that bound |"
     );
-    println!("|---|---|---|---|---|---|");
-    for (size, threads, bw, fused, cells) in roof {
-        let bound = bw / 80.0;
-        let achieved = *cells as f64 / fused;
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for r in roof {
+        let achieved = r.cells as f64 / r.fused;
+        let bound = r.bandwidth / 80.0;
+        let bound_far = r.bandwidth_far / 80.0;
         println!(
-            "| {size} | {threads} | {:.1} | {bound:.3e} | {achieved:.3e} | {:.0}% |",
-            bw / 1e9,
-            100.0 * achieved / bound
+            "| {} | {} | {:.1} | {:.1} | {bound:.3e} | {achieved:.3e} | {:.0}% | {:.1} | {:.0}% |",
+            r.size,
+            r.threads,
+            r.state_bytes as f64 / 1e6,
+            r.bandwidth / 1e9,
+            100.0 * achieved / bound,
+            r.bandwidth_far / 1e9,
+            100.0 * achieved / bound_far
         );
     }
     let ratio = |size: &str, a: (&str, &str, usize), b: (&str, &str, usize)| {

@@ -525,7 +525,14 @@ pub fn sweep_band(
     } else {
         quote! { free: &[rt::FreeSides], ny: usize, }
     };
-    let prime = Literal::isize_unsuffixed(sched.prime as isize);
+    // The rows before the band that the stages prime; none: the loop starts at
+    // the band's first row and every tick runs the update.
+    let rows = if sched.prime == 0 {
+        quote! { j0..j1 }
+    } else {
+        let prime = Literal::isize_unsuffixed(sched.prime as isize);
+        quote! { (j0 - #prime)..j1 }
+    };
     // The x sides of the boundary rules, on each row of the new state as it is
     // written (rt::boundary::RowFills).
     let evolved: Vec<usize> = (0..prog.slots.len())
@@ -547,6 +554,23 @@ pub fn sweep_band(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    let update = quote! {
+        {
+            #(#splits)*
+            update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
+        }
+        #[doc = #edge_doc]
+        {
+            if let Some(edges) = edges {
+                #(#edge_fills)*
+            }
+        }
+    };
+    let update = if sched.prime == 0 {
+        update
+    } else {
+        quote! { if #j >= j0 { #update } }
+    };
     quote! {
         /// The row buffers of one band. The model keeps one set per band from step
         /// to step, so the time loop allocates nothing.
@@ -570,21 +594,10 @@ pub fn sweep_band(
             let j0 = band.j0 as isize;
             let j1 = band.j1 as isize;
             let Rings { #(#ring_names,)* .. } = rings;
-            for #j in (j0 - #prime)..j1 {
+            for #j in #rows {
                 #(#keeps)*
                 #(#stage_calls)*
-                if #j >= j0 {
-                    {
-                        #(#splits)*
-                        update_row #args_g(#h, nx + #h, inv, #(#update_args),*);
-                    }
-                    #[doc = #edge_doc]
-                    {
-                        if let Some(edges) = edges {
-                            #(#edge_fills)*
-                        }
-                    }
-                }
+                #update
             }
         }
     }

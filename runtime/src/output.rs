@@ -127,15 +127,18 @@ pub struct VtkArray<'a> {
     pub values: ArrayView2<'a, f64>,
 }
 
-/// Writes a VTK XML ImageData file (ParaView reads it): points are the grid
-/// vertices at spacing `(dx, dy)`, vertex fields are point data, cell fields cell
-/// data. ASCII, so it is plain to inspect.
+/// Writes a VTK XML ImageData file (ParaView reads it) of `nx x ny` cells: points
+/// at spacing `(dx, dy)` from `origin`, point arrays `(ny + 1) x (nx + 1)`, cell
+/// arrays `ny x nx`. The grid's own file has its origin at vertex `(0, 0)` (vertex
+/// fields are point data, cell fields cell data); the values on x-edges and on
+/// y-edges go to files of their own, with the origin half a cell along x or y, as
+/// point data. ASCII, so it is plain to inspect.
 pub fn write_vti(
     path: &Path,
     nx: usize,
     ny: usize,
-    dx: f64,
-    dy: f64,
+    (dx, dy): (f64, f64),
+    (x0, y0): (f64, f64),
     arrays: &[VtkArray<'_>],
 ) -> io::Result<()> {
     let mut out = io::BufWriter::new(std::fs::File::create(path)?);
@@ -146,7 +149,7 @@ pub fn write_vti(
     )?;
     writeln!(
         out,
-        r#"<ImageData WholeExtent="0 {nx} 0 {ny} 0 0" Origin="0 0 0" Spacing="{dx} {dy} 1">"#
+        r#"<ImageData WholeExtent="0 {nx} 0 {ny} 0 0" Origin="{x0} {y0} 0" Spacing="{dx} {dy} 1">"#
     )?;
     writeln!(out, r#"<Piece Extent="0 {nx} 0 {ny} 0 0">"#)?;
     for (tag, vertices) in [("PointData", true), ("CellData", false)] {
@@ -233,7 +236,7 @@ mod tests {
                 values: verts.view(),
             },
         ];
-        write_vti(&p, 3, 2, 0.2, 0.2, &arrays).unwrap();
+        write_vti(&p, 3, 2, (0.2, 0.2), (0.0, 0.0), &arrays).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.contains(r#"WholeExtent="0 3 0 2 0 0""#));
         let point = text
@@ -257,34 +260,37 @@ mod tests {
             on_vertices: true,
             values: cells.view(),
         }];
-        assert!(write_vti(&p, 3, 2, 0.2, 0.2, &wrong).is_err());
+        assert!(write_vti(&p, 3, 2, (0.2, 0.2), (0.0, 0.0), &wrong).is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
 }
 
-/// Writes `fields.pvd` in `dir`: a ParaView collection of every `fields_t<T>.vti`
-/// there, in time order (rewritten whole after each new file, so it also lists
-/// what a resumed run wrote before).
+/// The VTK files of one snapshot, by the stem before `_t<T>.vti`: the grid's own
+/// (vertex and cell data), then the x-edge and the y-edge values. A file's index
+/// here is its `part` in `fields.pvd`.
+pub const VTI_PARTS: [&str; 3] = ["fields", "fields_xedge", "fields_yedge"];
+
+/// Writes `fields.pvd` in `dir`: a ParaView collection of every
+/// `fields_t<T>.vti` there (and `fields_xedge_t<T>.vti`, `fields_yedge_t<T>.vti`
+/// as further parts of the same time step), in time order (rewritten whole after
+/// each new file, so it also lists what a resumed run wrote before).
 pub fn write_pvd(dir: &Path) -> io::Result<()> {
-    let mut steps: Vec<(f64, String)> = std::fs::read_dir(dir)?
+    let mut steps: Vec<(f64, usize, String)> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok())
         .filter_map(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
-            let t: f64 = name
-                .strip_prefix("fields_t")?
-                .strip_suffix(".vti")?
-                .parse()
-                .ok()?;
-            Some((t, name))
+            let (stem, t) = name.strip_suffix(".vti")?.rsplit_once("_t")?;
+            let part = VTI_PARTS.iter().position(|&p| p == stem)?;
+            Some((t.parse().ok()?, part, name))
         })
         .collect();
-    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut text = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
     );
-    for (t, name) in steps {
+    for (t, part, name) in steps {
         text.push_str(&format!(
-            "<DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{name}\"/>\n"
+            "<DataSet timestep=\"{t}\" group=\"\" part=\"{part}\" file=\"{name}\"/>\n"
         ));
     }
     text.push_str("</Collection>\n</VTKFile>\n");

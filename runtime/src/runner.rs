@@ -5,7 +5,8 @@
 //! summary says how it ended.
 
 use crate::checkpoint::{self, Checkpoint, Provenance, State};
-use crate::output::{VtkArray, write_npy, write_pvd, write_vti};
+use crate::grid::Location;
+use crate::output::{VTI_PARTS, VtkArray, write_npy, write_pvd, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
 use crate::time_loop::{check_band, check_finite};
@@ -253,12 +254,13 @@ fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f64>> 
     Some(m.derived(k, t).mapv(|v| v.as_f64()))
 }
 
-/// A slot or derived quantity for VTK: vertex fields on every vertex (the boundary
-/// ones at `nx`, `ny` come from the halo), everything else as cell data.
-fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(bool, Array2<f64>)> {
+/// A slot or derived quantity for VTK, with its location: vertex fields on every
+/// vertex (the boundary ones at `nx`, `ny` come from the halo), everything else
+/// at its `ny x nx` interior points.
+fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(Location, Array2<f64>)> {
     let m = &*setup.model;
     if let Some(f) = m.field(name)
-        && f.location() == crate::grid::Location::Vertex
+        && f.location() == Location::Vertex
     {
         let (nx, ny) = (f.nx() as isize, f.ny() as isize);
         let h = f.halo() as isize;
@@ -266,9 +268,53 @@ fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(bool, Ar
             let (i, j) = ((i as isize).min(nx - 1 + h), (j as isize).min(ny - 1 + h));
             f.get(i, j).as_f64()
         });
-        return Some((true, a));
+        return Some((Location::Vertex, a));
     }
-    values(setup, name, t).map(|a| (false, a))
+    let location = match m.field(name) {
+        Some(f) => f.location(),
+        None => m.info().derived.iter().find(|d| d.name == name)?.location,
+    };
+    values(setup, name, t).map(|a| (location, a))
+}
+
+/// Writes one snapshot's VTK files: vertex and cell arrays in `fields_t<T>.vti`,
+/// the arrays on x-edges and on y-edges as point data of `fields_xedge_t<T>.vti`
+/// and `fields_yedge_t<T>.vti`, whose points are those edges' midpoints (the
+/// grid's `nx x ny` of them, origin half a cell along x or y), each file only
+/// if it has arrays.
+fn write_snapshot_vti(
+    dir: &std::path::Path,
+    ts: f64,
+    grid: crate::grid::Grid,
+    arrays: &[(String, Location, Array2<f64>)],
+) -> Result<(), RunFailure> {
+    let (nx, ny, dx, dy) = (grid.nx, grid.ny, grid.dx, grid.dy);
+    for (part, stem) in VTI_PARTS.iter().enumerate() {
+        let mine: Vec<VtkArray<'_>> = arrays
+            .iter()
+            .filter(|(_, loc, _)| match part {
+                0 => matches!(loc, Location::Vertex | Location::Cell),
+                1 => *loc == Location::XEdge,
+                _ => *loc == Location::YEdge,
+            })
+            .map(|(n, loc, a)| VtkArray {
+                name: n,
+                on_vertices: *loc != Location::Cell,
+                values: a.view(),
+            })
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let p = dir.join(format!("{stem}_t{ts}.vti"));
+        let written = match part {
+            0 => write_vti(&p, nx, ny, (dx, dy), (0.0, 0.0), &mine),
+            1 => write_vti(&p, nx - 1, ny - 1, (dx, dy), (0.5 * dx, 0.0), &mine),
+            _ => write_vti(&p, nx - 1, ny - 1, (dx, dy), (0.0, 0.5 * dy), &mine),
+        };
+        written.map_err(|e| io_fail("a VTK file", &p, e))?;
+    }
+    Ok(())
 }
 
 /// Runs a scene (from its initial state, or from `opts.resume`) to its end time,
@@ -471,22 +517,12 @@ pub fn run<T: Real>(
                 if !spec.output.vtk.is_empty() {
                     let mut owned = Vec::new();
                     for name in &spec.output.vtk {
-                        if let Some((on_vertices, a)) = vtk_values(setup, name, t) {
+                        if let Some((location, a)) = vtk_values(setup, name, t) {
                             rec.check_output(name, t, &a);
-                            owned.push((name.clone(), on_vertices, a));
+                            owned.push((name.clone(), location, a));
                         }
                     }
-                    let arrays: Vec<_> = owned
-                        .iter()
-                        .map(|(n, v, a)| VtkArray {
-                            name: n,
-                            on_vertices: *v,
-                            values: a.view(),
-                        })
-                        .collect();
-                    let p = rec.out.join(format!("fields_t{ts}.vti"));
-                    write_vti(&p, grid.nx, grid.ny, grid.dx, grid.dy, &arrays)
-                        .map_err(|e| io_fail("a VTK file", &p, e))?;
+                    write_snapshot_vti(&rec.out, ts, grid, &owned)?;
                     write_pvd(&rec.out).map_err(|e| {
                         io_fail("the VTK collection", &rec.out.join("fields.pvd"), e)
                     })?;

@@ -119,13 +119,17 @@ impl Triad {
         }
     }
 
-    /// Bytes per second of one pass (24 bytes per element: two reads, one write).
+    /// Bytes per second of one pass (24 bytes per element: two reads, one write,
+    /// STREAM's count, which leaves out the read of `a` that a store to a line
+    /// not in cache costs). One chunk per thread, so that two threads share the
+    /// work evenly at every size.
     fn once(&mut self) -> f64 {
+        let chunk = self.a.len().div_ceil(rayon::current_num_threads()).max(1);
         let start = Instant::now();
         self.a
-            .par_chunks_mut(1 << 15)
-            .zip(self.b.par_chunks(1 << 15))
-            .zip(self.c.par_chunks(1 << 15))
+            .par_chunks_mut(chunk)
+            .zip(self.b.par_chunks(chunk))
+            .zip(self.c.par_chunks(chunk))
             .for_each(|((a, b), c)| {
                 for k in 0..a.len() {
                     a[k] = b[k] + 1.5 * c[k];
@@ -220,7 +224,7 @@ fn main() {
                 // Every kernel of this size and thread count, set up on the same
                 // state, then timed in rounds: each round runs a few steps of each
                 // in turn (one untimed first, to bring its arrays back into cache)
-                // and four triad passes (the first untimed). On a shared machine
+                // and four passes of each triad (the first untimed). On a shared machine
                 // the other tenants' load comes and goes within seconds;
                 // interleaving gives every kernel the same share of it, so the
                 // ratios hold even when the absolute times move.
@@ -278,12 +282,13 @@ fn main() {
                 }
                 // Bandwidth at the working set of the step: the three arrays
                 // together as large as the state it overwrites (every allocated
-                // slot of the fused f64 model, halos included). A triad six times
-                // as large (beyond the last-level cache here) stands beside it: the
-                // bound if the state had to come from memory.
+                // slot of the fused f64 model, halos included). A triad from
+                // memory stands beside it (arrays of at least 32 MiB each, and six
+                // times the state: beyond a 32 MiB last-level cache): the bound
+                // if the state had to come from memory.
                 let state_len: usize = state.iter().flatten().map(|f| f.array().len()).sum();
                 let mut triad = Triad::new(state_len / 3);
-                let mut far = Triad::new(2 * state_len);
+                let mut far = Triad::new((2 * state_len).max(4 << 20));
                 let (mut bandwidth, mut bandwidth_far) = (Vec::new(), Vec::new());
                 for round in 0..ROUNDS {
                     for k in kernels.iter_mut() {
@@ -443,7 +448,7 @@ struct Roof {
     state_bytes: usize,
     /// Triad bytes per second with the arrays together as large as the state.
     bandwidth: f64,
-    /// The same with arrays six times as large (from memory).
+    /// The same from memory (arrays of at least 32 MiB each).
     bandwidth_far: f64,
     /// Seconds per step of the fused f64 kernel.
     fused: f64,
@@ -477,7 +482,7 @@ fn print_table(rows: &[Row], roof: &[Roof]) {
     }
     println!();
     println!(
-        "| grid | threads | state MB | triad GB/s (state-sized) | bound at 80 B/cell-update | fused f64 achieved | fraction of bound | triad GB/s (6x the state) | fraction of that bound |"
+        "| grid | threads | state MB | triad GB/s (state-sized) | bound at 80 B/cell-update | fused f64 achieved | fraction of bound | triad GB/s (from memory) | fraction of that bound |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for r in roof {

@@ -56,5 +56,7 @@ fn vtk_files_read_back_equal_with_a_real_vtk_reader() {
     eprintln!("{report}{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "VTK read-back failed:\n{report}");
     assert!(report.contains("12 arrays read back"), "{report}");
+    // the scene's spacing, so that the origins checked against it are the grid's
+    assert!(report.contains("(spacing 0.2 x 0.2)"), "{report}");
     std::fs::remove_dir_all(&dir).ok();
 }

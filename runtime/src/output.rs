@@ -266,14 +266,15 @@ mod tests {
 }
 
 /// The VTK files of one snapshot, by the stem before `_t<T>.vti`: the grid's own
-/// (vertex and cell data), then the x-edge and the y-edge values. A file's index
-/// here is its `part` in `fields.pvd`.
-pub const VTI_PARTS: [&str; 3] = ["fields", "fields_xedge", "fields_yedge"];
+/// (vertex slots and cell data), the x-edge and the y-edge values, and vertex
+/// values known only on the interior vertices (a `let` at vertices). A file's
+/// index here is its `part` in `fields.pvd`.
+pub const VTI_PARTS: [&str; 4] = ["fields", "fields_xedge", "fields_yedge", "fields_vertex"];
 
 /// Writes `fields.pvd` in `dir`: a ParaView collection of every
-/// `fields_t<T>.vti` there (and `fields_xedge_t<T>.vti`, `fields_yedge_t<T>.vti`
-/// as further parts of the same time step), in time order (rewritten whole after
-/// each new file, so it also lists what a resumed run wrote before).
+/// `fields_t<T>.vti` there (and the other [`VTI_PARTS`] of the same time as
+/// further parts of its time step), in time order (rewritten whole after each
+/// new file, so it also lists what a resumed run wrote before).
 pub fn write_pvd(dir: &Path) -> io::Result<()> {
     let mut steps: Vec<(f64, usize, String)> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok())

@@ -213,6 +213,7 @@ fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
             || name == "tip_path.svg";
         if name == "tip.csv"
             || name == "summary.json"
+            || name == "fields.pvd"
             || name == "stability.txt"
             || snapshot
             || saved
@@ -277,26 +278,31 @@ fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(Location
     values(setup, name, t).map(|a| (location, a))
 }
 
-/// Writes one snapshot's VTK files: vertex and cell arrays in `fields_t<T>.vti`,
+/// Writes one snapshot's VTK files (`output::VTI_PARTS`), each only if it has
+/// arrays: vertex slots (on every vertex) and cell arrays in `fields_t<T>.vti`;
 /// the arrays on x-edges and on y-edges as point data of `fields_xedge_t<T>.vti`
 /// and `fields_yedge_t<T>.vti`, whose points are those edges' midpoints (the
-/// grid's `nx x ny` of them, origin half a cell along x or y), each file only
-/// if it has arrays.
+/// grid's `nx x ny` of them, origin half a cell along x or y); a `let` at
+/// vertices, evaluated on the `nx x ny` interior vertices only, as point data of
+/// `fields_vertex_t<T>.vti`.
 fn write_snapshot_vti(
-    dir: &std::path::Path,
+    dir: &Path,
     ts: f64,
     grid: crate::grid::Grid,
     arrays: &[(String, Location, Array2<f64>)],
 ) -> Result<(), RunFailure> {
     let (nx, ny, dx, dy) = (grid.nx, grid.ny, grid.dx, grid.dy);
+    let part_of = |loc: Location, a: &Array2<f64>| match loc {
+        Location::Cell => 0,
+        Location::Vertex if a.dim() == (ny + 1, nx + 1) => 0,
+        Location::XEdge => 1,
+        Location::YEdge => 2,
+        Location::Vertex => 3,
+    };
     for (part, stem) in VTI_PARTS.iter().enumerate() {
         let mine: Vec<VtkArray<'_>> = arrays
             .iter()
-            .filter(|(_, loc, _)| match part {
-                0 => matches!(loc, Location::Vertex | Location::Cell),
-                1 => *loc == Location::XEdge,
-                _ => *loc == Location::YEdge,
-            })
+            .filter(|(_, loc, a)| part_of(*loc, a) == part)
             .map(|(n, loc, a)| VtkArray {
                 name: n,
                 on_vertices: *loc != Location::Cell,
@@ -307,10 +313,15 @@ fn write_snapshot_vti(
             continue;
         }
         let p = dir.join(format!("{stem}_t{ts}.vti"));
-        let written = match part {
-            0 => write_vti(&p, nx, ny, (dx, dy), (0.0, 0.0), &mine),
-            1 => write_vti(&p, nx - 1, ny - 1, (dx, dy), (0.5 * dx, 0.0), &mine),
-            _ => write_vti(&p, nx - 1, ny - 1, (dx, dy), (0.0, 0.5 * dy), &mine),
+        let origin = match part {
+            1 => (0.5 * dx, 0.0),
+            2 => (0.0, 0.5 * dy),
+            _ => (0.0, 0.0),
+        };
+        let written = if part == 0 {
+            write_vti(&p, nx, ny, (dx, dy), origin, &mine)
+        } else {
+            write_vti(&p, nx - 1, ny - 1, (dx, dy), origin, &mine)
         };
         written.map_err(|e| io_fail("a VTK file", &p, e))?;
     }
@@ -784,6 +795,83 @@ mod tests {
             2,
             "another output is reported on its own"
         );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn each_location_goes_to_its_vtk_part_with_its_origin() {
+        let dir = std::env::temp_dir().join(format!("stagger-vti-parts-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let grid = crate::grid::Grid::new(4, 3, 0.5, 0.25);
+        let arrays = vec![
+            (
+                "phi".to_string(),
+                Location::Cell,
+                Array2::from_elem((3, 4), 1.0),
+            ),
+            (
+                "u.x".to_string(),
+                Location::Vertex,
+                Array2::from_elem((4, 5), 2.0),
+            ),
+            (
+                "a".to_string(),
+                Location::XEdge,
+                Array2::from_elem((3, 4), 3.0),
+            ),
+            (
+                "b".to_string(),
+                Location::YEdge,
+                Array2::from_elem((3, 4), 4.0),
+            ),
+            // a `let` at vertices: the interior vertices only
+            (
+                "cap".to_string(),
+                Location::Vertex,
+                Array2::from_elem((3, 4), 5.0),
+            ),
+        ];
+        write_snapshot_vti(&dir, 1.5, grid, &arrays).unwrap();
+        crate::output::write_pvd(&dir).unwrap();
+        let read =
+            |stem: &str| std::fs::read_to_string(dir.join(format!("{stem}_t1.5.vti"))).unwrap();
+        let main = read("fields");
+        assert!(
+            main.contains(r#"WholeExtent="0 4 0 3 0 0" Origin="0 0 0""#),
+            "{main}"
+        );
+        assert!(main.contains(r#"Name="phi""#) && main.contains(r#"Name="u.x""#));
+        assert!(!main.contains(r#"Name="cap""#));
+        for (stem, name, origin) in [
+            ("fields_xedge", "a", r#"Origin="0.25 0 0""#),
+            ("fields_yedge", "b", r#"Origin="0 0.125 0""#),
+            ("fields_vertex", "cap", r#"Origin="0 0 0""#),
+        ] {
+            let text = read(stem);
+            assert!(
+                text.contains(r#"WholeExtent="0 3 0 2 0 0""#),
+                "{stem}: {text}"
+            );
+            assert!(text.contains(origin), "{stem}: {text}");
+            let points = text
+                .split("<PointData>")
+                .nth(1)
+                .unwrap()
+                .split("</PointData>")
+                .next()
+                .unwrap();
+            assert!(
+                points.contains(&format!(r#"Name="{name}""#)),
+                "{stem}: {text}"
+            );
+        }
+        let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
+        for (part, stem) in crate::output::VTI_PARTS.iter().enumerate() {
+            assert!(
+                pvd.contains(&format!(r#"part="{part}" file="{stem}_t1.5.vti""#)),
+                "{pvd}"
+            );
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 }

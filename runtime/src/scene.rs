@@ -191,7 +191,9 @@ pub struct OutputSpec {
     /// Slots drawn as PNG at the snapshot times.
     #[serde(default)]
     pub png: Vec<String>,
-    /// Slots written together as one VTK `.vti` file (ParaView) per snapshot time.
+    /// Slots and derived quantities written as VTK `.vti` files (ParaView) at the
+    /// snapshot times: `fields_t<T>.vti`, and a file per staggered location for
+    /// values on edges (`output::VTI_PARTS`), all listed in `fields.pvd`.
     #[serde(default)]
     pub vtk: Vec<String>,
     /// Crack-tip tracking on a field crossing a level.

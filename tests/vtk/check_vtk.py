@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Reads a run folder's ParaView output with VTK itself and checks it against the
-run's .npy arrays: `check_vtk.py DIR ARRAY...`, each ARRAY a name, or a name and
-its location as `NAME@xedge` / `NAME@yedge`. For every time step of fields.pvd
-each named array must be in one of its datasets (parts): cell and vertex arrays
+run's .npy arrays: `check_vtk.py DIR ARRAY...`, each ARRAY a name (a cell array
+or a vertex slot), or a name and its part as `NAME@xedge` / `NAME@yedge` /
+`NAME@vertex` (a `let` at vertices). For every time step of fields.pvd each
+named array must be in one of its datasets (parts): cell arrays and vertex slots
 in `fields_t<T>.vti`, whose origin is vertex (0, 0); x-edge and y-edge arrays as
 point data of `fields_xedge_t<T>.vti` / `fields_yedge_t<T>.vti`, whose origin is
-half a cell along x / y. Cell and edge arrays equal their `<name>_t<T>.npy`
+half a cell along x / y; vertex lets in `fields_vertex_t<T>.vti`. Cell and edge arrays equal their `<name>_t<T>.npy`
 exactly, vertex arrays on their first ny x nx points. Exits non-zero with a
 message on any difference."""
 import sys
@@ -17,12 +18,16 @@ import numpy as np
 import vtk
 from vtk.util.numpy_support import vtk_to_numpy
 
-PART_STEM = {"": "fields_t", "xedge": "fields_xedge_t", "yedge": "fields_yedge_t"}
+PART_STEM = {"": "fields_t", "xedge": "fields_xedge_t", "yedge": "fields_yedge_t", "vertex": "fields_vertex_t"}
 
 
 def main() -> int:
     run = Path(sys.argv[1])
     wanted = [(a.split("@") + [""])[:2] for a in sys.argv[2:]]
+    unknown = [f"{n}@{p}" for n, p in wanted if p not in PART_STEM]
+    if not wanted or unknown:
+        print(f"usage: check_vtk.py DIR NAME[@xedge|@yedge|@vertex]... (unknown: {unknown})")
+        return 2
     collection = ET.parse(run / "fields.pvd").getroot()
     datasets = collection.findall("./Collection/DataSet")
     if not datasets:
@@ -50,7 +55,7 @@ def main() -> int:
             nx, ny, _ = (n - 1 for n in image.GetDimensions())
             spacing = image.GetSpacing()
             origin = image.GetOrigin()
-            want_origin = {"": (0.0, 0.0), "xedge": (0.5 * spacing[0], 0.0), "yedge": (0.0, 0.5 * spacing[1])}[location]
+            want_origin = {"xedge": (0.5 * spacing[0], 0.0), "yedge": (0.0, 0.5 * spacing[1])}.get(location, (0.0, 0.0))
             if not np.allclose(origin[:2], want_origin):
                 print(f"{file}: origin {origin[:2]}, expected {want_origin}")
                 return 1

@@ -13,7 +13,8 @@
 //! chapter-3 step must read `ux uy vx vy phi` and write them once, 80 bytes per
 //! cell-update in f64 (40 in f32); the triad `a = b + s c` over three arrays
 //! together as large as the state (the working set of a step) gives the bandwidth,
-//! and a triad six times as large the bandwidth from memory beside it.
+//! and a triad over arrays of at least 32 MiB each (six times the state or more)
+//! the bandwidth from memory beside it.
 //!
 //! `SIZES=200x100,1600x800` replaces the two grid sizes; `WARM=N` the steps taken
 //! before timing; `FTZ=1` flushes subnormals to zero in the timed threads, as

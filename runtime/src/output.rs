@@ -190,6 +190,18 @@ pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> io::Result<
     out.flush()
 }
 
+/// The text between `<tag>` and `</tag>` of a `.vti` file (tests read the arrays
+/// of one kind of data with it).
+#[cfg(test)]
+pub(crate) fn vti_section<'a>(text: &'a str, tag: &str) -> &'a str {
+    let open = format!("<{tag}>");
+    let close = format!("</{tag}>");
+    text.split(open.as_str())
+        .nth(1)
+        .and_then(|rest| rest.split(close.as_str()).next())
+        .unwrap_or_else(|| panic!("no <{tag}> in {text}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -239,22 +251,8 @@ mod tests {
         write_vti(&p, 3, 2, (0.2, 0.2), (0.0, 0.0), &arrays).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.contains(r#"WholeExtent="0 3 0 2 0 0""#));
-        let point = text
-            .split("<PointData>")
-            .nth(1)
-            .unwrap()
-            .split("</PointData>")
-            .next()
-            .unwrap();
-        assert_eq!(point.matches("1.5").count(), 12);
-        let cell = text
-            .split("<CellData>")
-            .nth(1)
-            .unwrap()
-            .split("</CellData>")
-            .next()
-            .unwrap();
-        assert_eq!(cell.matches("0.5").count(), 6);
+        assert_eq!(vti_section(&text, "PointData").matches("1.5").count(), 12);
+        assert_eq!(vti_section(&text, "CellData").matches("0.5").count(), 6);
         let wrong = [VtkArray {
             name: "bad",
             on_vertices: true,

@@ -260,18 +260,16 @@ fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f64>> 
 /// at its `ny x nx` interior points.
 fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(Location, Array2<f64>)> {
     let m = &*setup.model;
-    if let Some(f) = m.field(name)
-        && f.location() == Location::Vertex
-    {
-        let (nx, ny) = (f.nx() as isize, f.ny() as isize);
-        let h = f.halo() as isize;
-        let a = Array2::from_shape_fn(((ny + 1) as usize, (nx + 1) as usize), |(j, i)| {
-            let (i, j) = ((i as isize).min(nx - 1 + h), (j as isize).min(ny - 1 + h));
-            f.get(i, j).as_f64()
-        });
-        return Some((Location::Vertex, a));
-    }
     let location = match m.field(name) {
+        Some(f) if f.location() == Location::Vertex => {
+            let (nx, ny) = (f.nx() as isize, f.ny() as isize);
+            let h = f.halo() as isize;
+            let a = Array2::from_shape_fn(((ny + 1) as usize, (nx + 1) as usize), |(j, i)| {
+                let (i, j) = ((i as isize).min(nx - 1 + h), (j as isize).min(ny - 1 + h));
+                f.get(i, j).as_f64()
+            });
+            return Some((Location::Vertex, a));
+        }
         Some(f) => f.location(),
         None => m.info().derived.iter().find(|d| d.name == name)?.location,
     };
@@ -299,7 +297,14 @@ fn write_snapshot_vti(
         Location::YEdge => 2,
         Location::Vertex => 3,
     };
-    for (part, stem) in VTI_PARTS.iter().enumerate() {
+    // Where each part's points are: the grid's vertices, or the edge midpoints.
+    let points = [
+        Location::Vertex,
+        Location::XEdge,
+        Location::YEdge,
+        Location::Vertex,
+    ];
+    for ((part, stem), at) in VTI_PARTS.iter().enumerate().zip(points) {
         let mine: Vec<VtkArray<'_>> = arrays
             .iter()
             .filter(|(_, loc, a)| part_of(*loc, a) == part)
@@ -313,11 +318,8 @@ fn write_snapshot_vti(
             continue;
         }
         let p = dir.join(format!("{stem}_t{ts}.vti"));
-        let origin = match part {
-            1 => (0.5 * dx, 0.0),
-            2 => (0.0, 0.5 * dy),
-            _ => (0.0, 0.0),
-        };
+        let (ox, oy) = at.offset();
+        let origin = (ox * dx, oy * dy);
         let written = if part == 0 {
             write_vti(&p, nx, ny, (dx, dy), origin, &mine)
         } else {
@@ -853,13 +855,7 @@ mod tests {
                 "{stem}: {text}"
             );
             assert!(text.contains(origin), "{stem}: {text}");
-            let points = text
-                .split("<PointData>")
-                .nth(1)
-                .unwrap()
-                .split("</PointData>")
-                .next()
-                .unwrap();
+            let points = crate::output::vti_section(&text, "PointData");
             assert!(
                 points.contains(&format!(r#"Name="{name}""#)),
                 "{stem}: {text}"

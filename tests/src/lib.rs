@@ -18,6 +18,8 @@ stagger_macros::model!(
 );
 
 stagger_macros::model!("models/small/awkward_names.pf");
+stagger_macros::model!("models/small/prelude_names.pf");
+stagger_macros::model!("models/small/own_items.pf");
 stagger_macros::model!("models/small/stressed_plate.pf");
 stagger_macros::model!("models/small/ring_chains.pf");
 

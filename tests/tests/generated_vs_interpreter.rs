@@ -152,6 +152,27 @@ fn a_model_whose_names_collide_with_the_generators_matches_interpreter_bitwise()
     }
 }
 
+/// `model vec` (switches `halo`, `info`) and `model now`: named like a prelude type,
+/// the module's constants and one of its structs (`codegen::names::TYPE_NAMES`).
+#[test]
+fn models_named_like_the_modules_own_types_match_interpreter_bitwise() {
+    for bits in 0..4u32 {
+        let switches = [bits & 1 != 0, bits & 2 != 0];
+        let grid = Grid::new(16, 14, 0.25, 0.25);
+        let mut m = vec::build::<f64>(grid, &switches);
+        randomize(&mut *m, &mut Rng::new(40 + bits as u64), &|_| (0.0, 1.0));
+        assert_bitwise(&mut *m, vec::SOURCE, 100, 0.005);
+    }
+    let grid = Grid::new(16, 14, 0.25, 0.25);
+    let mut m = now::NowModel::<f64>::new(grid);
+    randomize(&mut m, &mut Rng::new(50), &|name| match name {
+        "phi" => (0.5, 1.0),
+        _ => (-0.05, 0.05),
+    });
+    assert_bitwise(&mut m, now::SOURCE, 100, 0.005);
+    let _: vec::VecModel<f64, false, true> = vec::VecModel::new(Grid::new(4, 4, 1.0, 1.0));
+}
+
 #[test]
 fn functions_of_parameters_alone_match_interpreter_bitwise() {
     for s in [0.5, 1.5] {

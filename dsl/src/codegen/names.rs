@@ -18,6 +18,30 @@ const INTERNAL: &[&str] = &[
     "rt", "dt", "t", "b", "rings", "saved", "edges", "free", "rows", "n_bands",
 ];
 
+/// The names in the type namespace that generated modules use unqualified: their
+/// own items, the Rust prelude's and the rayon prelude's (`use rayon::prelude::*`).
+/// A model's type is never one of them (`model vec` makes `VecModel`): an item of
+/// the module would shadow the name and the module would not compile. The test
+/// `every_type_name_of_a_generated_module_is_listed` keeps this list complete
+/// (all but the names of `use` items, `Real`, which it cannot tell from paths).
+#[rustfmt::skip]
+pub const TYPE_NAMES: &[&str] = &[
+    // the module's own items and imports
+    "State", "Params", "Now", "Rings", "Saved", "Band", "Invariants", "Real",
+    // the Rust prelude (2024 edition)
+    "Option", "Some", "None", "Result", "Ok", "Err", "Vec", "Box", "String", "ToString",
+    "ToOwned", "Clone", "Copy", "Send", "Sync", "Sized", "Unpin", "Drop", "Fn", "FnMut",
+    "FnOnce", "AsyncFn", "AsyncFnMut", "AsyncFnOnce", "PartialEq", "Eq", "PartialOrd", "Ord",
+    "AsRef", "AsMut", "Into", "From", "TryFrom", "TryInto", "Default", "Iterator",
+    "IntoIterator", "DoubleEndedIterator", "ExactSizeIterator", "Extend", "FromIterator",
+    "Future", "IntoFuture",
+    // rayon's prelude
+    "ParallelIterator", "IndexedParallelIterator", "IntoParallelIterator",
+    "IntoParallelRefIterator", "IntoParallelRefMutIterator", "FromParallelIterator",
+    "ParallelExtend", "ParallelBridge", "ParallelSlice", "ParallelSliceMut", "ParallelString",
+    "ParallelDrainFull", "ParallelDrainRange",
+];
+
 /// `u.x` -> `u_x`; anything that is not an identifier character becomes `_`.
 pub fn sanitize(name: &str) -> String {
     let mut s: String = name
@@ -169,7 +193,8 @@ impl ModelNames {
             .iter()
             .map(|i| fns.fresh(&format!("derived_{}", sanitize(&i.name))))
             .collect();
-        let mut generics = Namer::reserving(&["T"]);
+        // Const generics shadow the module's own constants inside its impls.
+        let mut generics = Namer::reserving(&["T", "HALO", "SOURCE", "IR", "INFO"]);
         let switches = prog
             .switches
             .iter()
@@ -177,12 +202,7 @@ impl ModelNames {
             .collect();
         let mut params = Namer::new();
         let params = prog.params.iter().map(|p| params.fresh(&p.name)).collect();
-        let mut ty = camel(&prog.name);
-        if ["State", "Next", "Band", "Invariants", "Params", "Real"].contains(&ty.as_str())
-            || ty.is_empty()
-        {
-            ty.push_str("Model");
-        }
+        let ty = type_name(&prog.name);
         let slots: Vec<Ident> = slots;
         let rings: Vec<Ident> = rings;
         let mut locals = Namer::new();
@@ -232,6 +252,17 @@ pub fn camel(name: &str) -> String {
             }
         })
         .collect()
+}
+
+/// The type of the model named `name`: its camel-case form, with `Model` appended
+/// where that is a name the generated module uses itself ([`TYPE_NAMES`]).
+pub fn type_name(name: &str) -> String {
+    let ty = camel(name);
+    if ty.is_empty() || TYPE_NAMES.contains(&ty.as_str()) {
+        format!("{ty}Model")
+    } else {
+        ty
+    }
 }
 
 /// A struct field or method name for a model name: snake case, never a keyword.

@@ -1,0 +1,115 @@
+//! The generated module's type names: a model's type never takes a name the module
+//! uses itself (its own items, the Rust and rayon preludes), whatever the model is
+//! called. `tests/src/lib.rs` compiles models named `vec` and `now` to show it.
+
+use proc_macro2::{TokenStream, TokenTree};
+use stagger_dsl::codegen::names::{TYPE_NAMES, type_name};
+use stagger_dsl::schedule::Strategy;
+
+/// Derive macros live in the macro namespace: a struct named `Debug` does not
+/// shadow `#[derive(Debug)]`.
+const DERIVES: &[&str] = &[
+    "Debug",
+    "Clone",
+    "Copy",
+    "Default",
+    "PartialEq",
+    "Eq",
+    "Hash",
+];
+
+/// Every camel-case identifier of `tokens` not preceded by `::` (path segments
+/// such as `rt::Model` name items outside the module) or `.` (fields), other than
+/// the model's parameters (`Ec`: struct fields and locals, not types).
+fn unqualified_types(tokens: TokenStream, params: &[String], out: &mut Vec<String>) {
+    let mut colons = 0;
+    let mut after_dot = false;
+    for t in tokens {
+        let dot = matches!(&t, TokenTree::Punct(p) if p.as_char() == '.');
+        match t {
+            TokenTree::Group(g) => {
+                unqualified_types(g.stream(), params, out);
+                colons = 0;
+            }
+            TokenTree::Punct(p) if p.as_char() == ':' => colons += 1,
+            TokenTree::Ident(i) => {
+                let s = i.to_string();
+                let camel = s.starts_with(|c: char| c.is_ascii_uppercase())
+                    && s.contains(|c: char| c.is_ascii_lowercase())
+                    && !s.contains('_');
+                if camel
+                    && colons < 2
+                    && !after_dot
+                    && s != "Self"
+                    && !DERIVES.contains(&s.as_str())
+                    && !params.contains(&s)
+                {
+                    out.push(s);
+                }
+                colons = 0;
+            }
+            _ => colons = 0,
+        }
+        after_dot = dot;
+    }
+}
+
+fn models() -> Vec<String> {
+    let dir = format!("{}/../models", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<String> = ["fracture.pf", "antiplane.pf"]
+        .iter()
+        .map(|f| format!("{dir}/{f}"))
+        .collect();
+    for e in std::fs::read_dir(format!("{dir}/small")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "pf") {
+            files.push(p.to_string_lossy().into_owned());
+        }
+    }
+    files
+}
+
+/// If the generator starts using a new unqualified type name, this fails until the
+/// name is in `TYPE_NAMES` (so that no model type can take it).
+#[test]
+fn every_type_name_of_a_generated_module_is_listed() {
+    for file in models() {
+        let text = std::fs::read_to_string(&file).unwrap();
+        for strategy in [Strategy::Fused, Strategy::Recompute] {
+            let c = stagger_dsl::compile(&file, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
+            let own = type_name(&c.program.name);
+            let mut names = Vec::new();
+            let params: Vec<String> = c.program.params.iter().map(|p| p.name.clone()).collect();
+            unqualified_types(c.rust(None, None), &params, &mut names);
+            assert!(
+                names.contains(&own),
+                "{file}: the model type {own} is not used"
+            );
+            for n in names {
+                assert!(
+                    n == own || TYPE_NAMES.contains(&n.as_str()),
+                    "{file} ({strategy:?}): the generated module uses `{n}` unqualified, \
+                     which is not in codegen::names::TYPE_NAMES"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_model_never_takes_a_type_name_the_module_uses() {
+    for n in TYPE_NAMES {
+        // the snake-case model name whose camel case is `n`
+        let mut snake = String::new();
+        for (k, c) in n.chars().enumerate() {
+            if c.is_ascii_uppercase() && k > 0 {
+                snake.push('_');
+            }
+            snake.push(c.to_ascii_lowercase());
+        }
+        let ty = type_name(&snake);
+        assert_eq!(ty, format!("{n}Model"), "model `{snake}`");
+        assert!(!TYPE_NAMES.contains(&ty.as_str()));
+    }
+    assert_eq!(type_name("allen_cahn"), "AllenCahn");
+}

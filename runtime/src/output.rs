@@ -190,6 +190,41 @@ pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> io::Result<
     out.flush()
 }
 
+/// The VTK files of one snapshot, by the stem before `_t<T>.vti`: the grid's own
+/// (vertex slots and cell data), the x-edge and the y-edge values, and vertex
+/// values known only on the interior vertices (a `let` at vertices). A file's
+/// index here is its `part` in `fields.pvd`.
+pub const VTI_PARTS: [&str; 4] = ["fields", "fields_xedge", "fields_yedge", "fields_vertex"];
+
+/// Writes `fields.pvd` in `dir`: a ParaView collection of every
+/// `fields_t<T>.vti` there (and the other [`VTI_PARTS`] of the same time as
+/// further parts of its time step), in time order (rewritten whole after each
+/// new file, so it also lists what a resumed run wrote before).
+pub fn write_pvd(dir: &Path) -> io::Result<()> {
+    let mut steps: Vec<(f64, usize, String)> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let (stem, t) = name.strip_suffix(".vti")?.rsplit_once("_t")?;
+            let part = VTI_PARTS.iter().position(|&p| p == stem)?;
+            Some((t.parse().ok()?, part, name))
+        })
+        .collect();
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut text = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
+    );
+    for (t, part, name) in steps {
+        text.push_str(&format!(
+            "<DataSet timestep=\"{t}\" group=\"\" part=\"{part}\" file=\"{name}\"/>\n"
+        ));
+    }
+    text.push_str("</Collection>\n</VTKFile>\n");
+    let tmp = dir.join(".fields.pvd.tmp");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(tmp, dir.join("fields.pvd"))
+}
+
 /// The text between `<tag>` and `</tag>` of a `.vti` file (tests read the arrays
 /// of one kind of data with it).
 #[cfg(test)]
@@ -261,39 +296,4 @@ mod tests {
         assert!(write_vti(&p, 3, 2, (0.2, 0.2), (0.0, 0.0), &wrong).is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
-}
-
-/// The VTK files of one snapshot, by the stem before `_t<T>.vti`: the grid's own
-/// (vertex slots and cell data), the x-edge and the y-edge values, and vertex
-/// values known only on the interior vertices (a `let` at vertices). A file's
-/// index here is its `part` in `fields.pvd`.
-pub const VTI_PARTS: [&str; 4] = ["fields", "fields_xedge", "fields_yedge", "fields_vertex"];
-
-/// Writes `fields.pvd` in `dir`: a ParaView collection of every
-/// `fields_t<T>.vti` there (and the other [`VTI_PARTS`] of the same time as
-/// further parts of its time step), in time order (rewritten whole after each
-/// new file, so it also lists what a resumed run wrote before).
-pub fn write_pvd(dir: &Path) -> io::Result<()> {
-    let mut steps: Vec<(f64, usize, String)> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let (stem, t) = name.strip_suffix(".vti")?.rsplit_once("_t")?;
-            let part = VTI_PARTS.iter().position(|&p| p == stem)?;
-            Some((t.parse().ok()?, part, name))
-        })
-        .collect();
-    steps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut text = String::from(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
-    );
-    for (t, part, name) in steps {
-        text.push_str(&format!(
-            "<DataSet timestep=\"{t}\" group=\"\" part=\"{part}\" file=\"{name}\"/>\n"
-        ));
-    }
-    text.push_str("</Collection>\n</VTKFile>\n");
-    let tmp = dir.join(".fields.pvd.tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(tmp, dir.join("fields.pvd"))
 }

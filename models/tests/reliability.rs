@@ -286,3 +286,50 @@ fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_sta
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A run that is refused before its first step (here a `--t-end` shorter than
+/// half a time step) leaves the folder of an earlier run as it was, checkpoints
+/// included; a new run replaces only what runs of the model write there, never
+/// a file of the user's that merely looks like an output.
+#[test]
+fn a_refused_run_touches_nothing_and_a_new_run_removes_only_outputs() {
+    let dir = tmp("keep");
+    let scene = scene(&dir, "");
+    let out = dir.join("out");
+    run(&scene, &out, "2");
+    let before = results(&out);
+    let ckpts = checkpoints(&out);
+    assert!(!ckpts.is_empty() && !before.is_empty());
+    let o = stagger(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--t-end",
+        "0.0009",
+        "--quiet",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("less than half a time step"), "{err}");
+    same(&before, &results(&out), "after a refused run");
+    assert_eq!(checkpoints(&out), ckpts, "the checkpoints are kept");
+    // Files of the user's beside the outputs, named like them.
+    for name in ["holiday_t2020.png", "last_good_notes.txt", "u_t1.npy"] {
+        std::fs::write(out.join(name), b"mine").unwrap();
+    }
+    std::fs::write(out.join("phi_t3.npy"), b"an old snapshot").unwrap();
+    run_ok(&scene, &out, &["--threads", "2", "--t-end", "2"]);
+    for name in ["holiday_t2020.png", "last_good_notes.txt", "u_t1.npy"] {
+        assert_eq!(std::fs::read(out.join(name)).unwrap(), b"mine", "{name}");
+    }
+    assert!(
+        !out.join("phi_t3.npy").exists(),
+        "an old snapshot of phi is removed"
+    );
+    assert!(
+        !out.join("phi_t12.npy").exists(),
+        "the first run's snapshot is removed"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

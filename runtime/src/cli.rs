@@ -55,11 +55,11 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// End time, overriding the scene's.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_time)]
         t_end: Option<f64>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads, 1 to 1024 (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+        threads: Option<u16>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -82,7 +82,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// End time, overriding the scene's.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_time)]
         t_end: Option<f64>,
         /// Further fixed settings, as for `run` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -107,7 +107,7 @@ enum Command {
         #[arg(long)]
         reuse: bool,
         /// End time, overriding the scenes'.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_time)]
         t_end: Option<f64>,
     },
     /// Writes the report of a suite from runs already made.
@@ -192,7 +192,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             force,
             set,
         } => {
-            if let Err(e) = start_threads(threads, flush) {
+            if let Err(e) = start_threads(threads.map(usize::from), flush) {
                 eprintln!("error: {e}");
                 return 2;
             }
@@ -271,7 +271,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             let Ok(sets) = parse_sets(&set) else { return 2 };
             let Some((name, values)) = parse_vary(&vary) else {
-                eprintln!("error: --vary takes NAME=V1,V2,... with numbers, not `{vary}`");
+                eprintln!("error: --vary takes NAME=V1,V2,... with finite numbers, not `{vary}`");
                 return 2;
             };
             let stem = scene
@@ -399,10 +399,50 @@ pub fn stability_gate<T: Real>(
     let mut notes = Vec::new();
     let binding = crate::limits::binding(&limits);
     for l in &binding {
-        notes.push(format!(
-            "stability (derived from the model file at the initial state): {l}; dt = {dt} is {:.0}% of it",
-            100.0 * dt / l.dt_max
-        ));
+        if l.dt_max.is_finite() {
+            notes.push(format!(
+                "stability (derived from the model file at the initial state): {l}; dt = {dt} is {:.0}% of it",
+                100.0 * dt / l.dt_max
+            ));
+        } else {
+            notes.push(format!(
+                "stability (derived from the model file at the initial state): the `{}` update {}: lambda = {:.4e} >= 0, a growth rate, which sets no time-step limit",
+                l.field, l.place, l.eigenvalue
+            ));
+        }
+    }
+    // A growth rate is physics while a step grows the state by a little; one that
+    // more than doubles it every step (a negative diffusion coefficient or
+    // stiffness) blows up at any time step.
+    let growth = |l: &crate::limits::Limit| {
+        if l.order == 2 {
+            l.eigenvalue * dt * dt
+        } else {
+            l.eigenvalue * dt
+        }
+    };
+    if let Some(worst) = limits
+        .iter()
+        .filter(|l| growth(l) > 1.0)
+        .max_by(|a, b| growth(a).total_cmp(&growth(b)))
+    {
+        let message = format!(
+            "the `{}` update {} grows: the linearised rate has eigenvalue {:.4e} > 0, which multiplies the state by {:.3e} or more every step of {dt}: it blows up at any time step",
+            worst.field,
+            worst.place,
+            worst.eigenvalue,
+            1.0 + growth(worst)
+        );
+        if force {
+            notes.push(format!("warning (--force), running anyway: {message}"));
+        } else {
+            return Err(scene.render_error(
+                scene.spec.time.dt.span(),
+                &message,
+                "at this time step",
+                Some("a parameter with the wrong sign (a negative diffusion coefficient or modulus)? `--force` runs it anyway"),
+            ));
+        }
     }
     if let Some(worst) = binding
         .iter()
@@ -447,11 +487,17 @@ fn gate_then_run<T: Real>(
     Ok(run(scene, setup, opts))
 }
 
-/// What a run folder holds, counted by kind: `tip.csv, summary.json, 3 PNG, ...`.
-fn outputs_listing(dir: &std::path::Path) -> String {
+/// What a run wrote into its folder (the files modified since `since`), counted by
+/// kind: `tip.csv, summary.json, 3 PNG, ...`.
+fn outputs_listing(dir: &std::path::Path, since: std::time::SystemTime) -> String {
     let names: Vec<String> = std::fs::read_dir(dir)
         .map(|d| {
             d.filter_map(|e| e.ok())
+                .filter(|e| {
+                    e.metadata()
+                        .and_then(|m| m.modified())
+                        .is_ok_and(|t| t >= since)
+                })
                 .map(|e| e.file_name().to_string_lossy().into_owned())
                 .collect()
         })
@@ -618,14 +664,14 @@ fn default_out(path: &std::path::Path) -> PathBuf {
 /// `NAME=V1,V2,...` from the command line.
 fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
     let (name, values) = text.split_once('=')?;
-    let values: Option<Vec<f64>> = values.split(',').map(|v| v.trim().parse().ok()).collect();
+    let values: Option<Vec<f64>> = values
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect();
     let values = values?;
     (!values.is_empty() && !name.trim().is_empty()).then(|| (name.trim().to_string(), values))
 }
 
-/// `NAME=VALUE` pairs from the command line.
-/// Whether `--set KEY=VALUE` edits the scene file itself (a dotted key such as
-/// `time.dt` or `grid.nx`, or a top-level key) rather than a constant or parameter.
 /// The worker threads (`threads`, or one per core) and this thread, each with
 /// subnormals flushed to zero when `flush` (see [`crate::subnormal`]).
 fn start_threads(threads: Option<usize>, flush: bool) -> Result<(), String> {
@@ -665,6 +711,8 @@ fn scene_with_edits(
     })
 }
 
+/// Whether `--set KEY=VALUE` edits the scene file itself (a dotted key such as
+/// `time.dt` or `grid.nx`, or a top-level key) rather than a constant or parameter.
 fn is_scene_key(set: &str) -> bool {
     let key = set.split_once('=').map_or(set, |(k, _)| k).trim();
     key.contains('.') || ["precision", "description", "model"].contains(&key)
@@ -748,20 +796,26 @@ fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, 
         Ok(n) => n,
         Err(code) => return code,
     };
-    match s.setup::<f64>(entry.info, entry.build_f64) {
-        Ok(mut setup) => {
-            let notes = match stability_gate(&s, &mut setup, false) {
-                Ok(more) => notes.into_iter().chain(more).collect::<Vec<_>>(),
-                Err(e) => {
-                    eprint!("{e}");
-                    return 1;
-                }
-            };
-            for n in notes {
+    // Set up in the scene's own precision: an initial value finite in f64 may not
+    // be in f32.
+    let gated = if s.precision_is_f32() {
+        s.setup::<f32>(entry.info, entry.build_f32)
+            .map(|mut setup| stability_gate(&s, &mut setup, false))
+    } else {
+        s.setup::<f64>(entry.info, entry.build_f64)
+            .map(|mut setup| stability_gate(&s, &mut setup, false))
+    };
+    match gated {
+        Ok(Ok(more)) => {
+            for n in notes.into_iter().chain(more) {
                 println!("{n}");
             }
             println!("{}: ok", scene.display());
             0
+        }
+        Ok(Err(e)) => {
+            eprint!("{e}");
+            1
         }
         Err(e) => {
             eprint!("{e}");
@@ -824,6 +878,7 @@ fn apply_sets(
     Ok(())
 }
 
+/// `NAME=VALUE` pairs from the command line (each value a finite number; `Err` reported).
 fn parse_sets(sets: &[String]) -> Result<Vec<(String, f64)>, ()> {
     sets.iter()
         .map(|s| {
@@ -831,12 +886,23 @@ fn parse_sets(sets: &[String]) -> Result<Vec<(String, f64)>, ()> {
                 v.trim()
                     .parse::<f64>()
                     .ok()
+                    .filter(|v| v.is_finite())
                     .map(|v| (k.trim().to_string(), v))
             });
-            parsed
-                .ok_or_else(|| eprintln!("error: --set takes NAME=VALUE with a number, not `{s}`"))
+            parsed.ok_or_else(|| {
+                eprintln!("error: --set takes NAME=VALUE with a finite number, not `{s}`")
+            })
         })
         .collect()
+}
+
+/// `--t-end`: a finite model time >= 0.
+fn parse_time(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if t >= 0.0 && t.is_finite() => Ok(t),
+        Ok(t) => Err(format!("the end time must be a finite time >= 0, not {t}")),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
 }
 
 fn names(models: &[ModelEntry]) -> String {
@@ -1035,6 +1101,24 @@ fn execute(
         }
         Err(code) => return code,
     }
+    if let Some(t) = t_end {
+        let later: Vec<String> = scene
+            .spec
+            .output
+            .snapshots
+            .iter()
+            .filter(|&&s| s > t)
+            .map(|s| s.to_string())
+            .collect();
+        if !later.is_empty() {
+            eprintln!(
+                "note: --t-end {t} ends the run before the snapshots at t = {}",
+                later.join(", ")
+            );
+        }
+    }
+    // Files older than this are not this run's (a folder may hold others).
+    let started = std::time::SystemTime::now() - std::time::Duration::from_millis(10);
     let opts = RunOptions {
         out: out.clone(),
         t_end,
@@ -1106,7 +1190,11 @@ fn execute(
                     if p.branches == 1 { "" } else { "es" }
                 );
             }
-            eprintln!("outputs in {}: {}", out.display(), outputs_listing(&out));
+            eprintln!(
+                "outputs in {}: {}",
+                out.display(),
+                outputs_listing(&out, started)
+            );
             0
         }
     }

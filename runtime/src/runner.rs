@@ -6,6 +6,7 @@
 
 use crate::checkpoint::{self, Checkpoint, Provenance, State};
 use crate::grid::Location;
+use crate::model::ModelInfo;
 use crate::output::{VTI_PARTS, VtkArray, write_npy, write_pvd, write_vti};
 use crate::real::Real;
 use crate::scene::{Scene, Setup};
@@ -191,24 +192,47 @@ fn io_fail(what: &str, path: &Path, e: std::io::Error) -> RunFailure {
     }
 }
 
-/// Removes what an earlier run in the same folder wrote (its tip record, summary
-/// and snapshots), so that nothing in the folder is older than this run. Other
-/// files are left alone.
-fn remove_stale_outputs(dir: &Path) -> std::io::Result<()> {
+/// Removes what an earlier run of the same model in the same folder wrote (its tip
+/// record, summary, stability report, checkpoints, last good state and snapshots),
+/// so that nothing of it in the folder is older than this run. Only names this
+/// model's runs write are removed: a snapshot is `<slot or derived>_t<T>` or a VTK
+/// part of a time, a last good state `last_good.ckpt` or `last_good_<slot>.npy`;
+/// other files (`holiday_t2020.png`, `last_good_notes.txt`) are left alone.
+fn remove_stale_outputs(dir: &Path, info: &ModelInfo) -> std::io::Result<()> {
+    let file_stem = |n: &str| n.replace('.', "_");
+    let outputs: Vec<String> = info
+        .slots
+        .iter()
+        .map(|s| file_stem(s.name))
+        .chain(info.derived.iter().map(|d| file_stem(d.name)))
+        .collect();
     for entry in std::fs::read_dir(dir)? {
         let path = entry?.path();
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        // `<slot>_t<T>.png|npy|vti`: the stem ends in `_t` and a number.
+        // `<output>_t<T>.png|npy` and `<part>_t<T>.vti`: a stem this model writes, `_t`
+        // and a number.
         let snapshot = [".png", ".npy", ".vti"].iter().any(|e| {
             name.strip_suffix(e)
                 .and_then(|stem| stem.rsplit_once("_t"))
-                .is_some_and(|(_, t)| t.parse::<f64>().is_ok())
+                .is_some_and(|(stem, t)| {
+                    t.parse::<f64>().is_ok()
+                        && if *e == ".vti" {
+                            VTI_PARTS.contains(&stem)
+                        } else {
+                            outputs.iter().any(|o| o == stem)
+                        }
+                })
         });
+        let last_good = name == "last_good.ckpt"
+            || name
+                .strip_prefix("last_good_")
+                .and_then(|n| n.strip_suffix(".npy"))
+                .is_some_and(|n| outputs.iter().any(|o| o == n));
         let saved = (name.starts_with("checkpoint_") && name.ends_with(".ckpt"))
-            || name.starts_with("last_good")
+            || last_good
             || name == "tip_x.svg"
             || name == "tip_path.svg";
         if name == "tip.csv"
@@ -351,18 +375,34 @@ pub fn run<T: Real>(
         .filter(|&&t| t <= t_end + 0.5 * dt)
         .map(|&t| ((t / dt).round() as u64, t))
         .collect();
-    std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
-    // A resumed run keeps what the folder holds: the snapshots before the
-    // checkpoint are the ones this run would write, later ones are rewritten.
-    if opts.resume.is_none() {
-        remove_stale_outputs(&opts.out).map_err(|e| io_fail("an old output in", &opts.out, e))?;
-    }
     let grid = *setup.model.grid();
     let info = setup.model.info();
     let fail = |message: String| RunFailure {
         message,
         summary: None,
     };
+    // What can be known to fail before the first step is refused before anything
+    // in the output folder is touched.
+    if let Some(m) = crate::scene::steps_problem(dt, t_end) {
+        return Err(fail(format!("{}: {m}", scene.file.name)));
+    }
+    let t_from = opts
+        .resume
+        .as_ref()
+        .map_or(0.0, |c| c.header.step as f64 * dt);
+    if let Some((name, t, v)) = scene.schedule_gap(info, dt, t_from, t_end) {
+        return Err(fail(format!(
+            "{}: the schedule of `{name}` gives {v} at t = {t}, within the run ({t_from} to {t_end}); nothing was run",
+            scene.file.name
+        )));
+    }
+    std::fs::create_dir_all(&opts.out).map_err(|e| io_fail("the output folder", &opts.out, e))?;
+    // A resumed run keeps what the folder holds: the snapshots before the
+    // checkpoint are the ones this run would write, later ones are rewritten.
+    if opts.resume.is_none() {
+        remove_stale_outputs(&opts.out, info)
+            .map_err(|e| io_fail("an old output in", &opts.out, e))?;
+    }
     let (n0, mut shifts, mut step_seconds) = match &opts.resume {
         None => (0, 0, 0.0),
         Some(c) => {
@@ -640,7 +680,8 @@ pub fn run<T: Real>(
                 };
                 message = Some(format!(
                     "{e}. Everything written before this step was checked first and is kept in {}.{kept} \
-                     A smaller time step or a gentler load may help.",
+                     A smaller time step, a gentler load or a parameter of the right sign (a growth \
+                     rate the stability report shows) may help.",
                     opts.out.display()
                 ));
                 break;

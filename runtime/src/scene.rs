@@ -555,13 +555,25 @@ impl Scene {
                 )),
             }
         }
-        for name in s.params.keys() {
+        for (name, v) in &s.params {
             if info.param_index(name.get_ref()).is_none() {
                 errors.push(unknown(
                     name,
                     "parameter",
                     info.params.iter().map(|p| p.name),
                 ));
+            } else if !v.is_finite() {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(name),
+                        format!(
+                            "parameter `{}` is {v}: it must be a finite number",
+                            name.get_ref()
+                        ),
+                    )
+                    .label("this parameter"),
+                );
             }
         }
         for name in s.initial.keys() {
@@ -664,6 +676,31 @@ impl Scene {
                 locate_in_value(&mut d, &self.file.text, text);
                 errors.push(d);
             }
+        }
+        if errors.is_empty() {
+            let t_end = s.time.t_end;
+            if let Some(m) = steps_problem(dt, t_end) {
+                errors.push(self.whole(&m, "[time]"));
+            }
+            if let Some((name, t, v)) = self.schedule_gap(info, dt, 0.0, t_end) {
+                let text = &s
+                    .schedule
+                    .iter()
+                    .find(|(n, _)| n.get_ref() == &name)
+                    .unwrap()
+                    .1;
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(text),
+                        format!("the schedule of `{name}` gives {v} at t = {t}, within the run (0 to {t_end})"),
+                    )
+                    .label("this expression"),
+                );
+            }
+        }
+        if s.stop.tip_x_beyond.is_some_and(|x| !x.is_finite()) {
+            errors.push(self.whole("stop.tip_x_beyond must be a finite column", "[stop]"));
         }
         for (name, [lo, hi]) in &s.time.band {
             if info.slot_index(name.get_ref()).is_none() {
@@ -913,10 +950,12 @@ impl Scene {
                 for i in -h..grid.nx as isize + h {
                     let (x, y) = (i as f64 + ox, j as f64 + oy);
                     let v = expr.eval(&[i as f64, j as f64, x, y, x * grid.dx, y * grid.dy]);
-                    if !v.is_finite() && bad.is_none() {
+                    // Finite in f64 is not enough: 1e39 overflows f32.
+                    let stored = T::lit(v);
+                    if !stored.as_f64().is_finite() && bad.is_none() {
                         bad = Some((i, j, v));
                     }
-                    field.set(i, j, T::lit(v));
+                    field.set(i, j, stored);
                 }
             }
             if let Some((i, j, v)) = bad {
@@ -924,10 +963,19 @@ impl Scene {
                     Diagnostic::new(
                         ErrorKind::Invalid,
                         span_of(text),
-                        format!(
-                            "the initial value of `{}` is {v} at point ({i}, {j})",
-                            name.get_ref()
-                        ),
+                        if v.is_finite() {
+                            format!(
+                                "the initial value of `{}` is {v:?} at point ({i}, {j}), beyond the largest {} ({:?})",
+                                name.get_ref(),
+                                T::NAME,
+                                T::max_value()
+                            )
+                        } else {
+                            format!(
+                                "the initial value of `{}` is {v} at point ({i}, {j})",
+                                name.get_ref()
+                            )
+                        },
                     )
                     .label("this expression is not finite everywhere"),
                 );
@@ -980,7 +1028,57 @@ pub struct Scheduled {
     pub value: PointExpr,
 }
 
+/// Why a run from `t = 0` to `t_end` in steps of `dt` makes no sense, if it does not:
+/// no step at all although `t_end > 0`, or more steps than any run could take.
+pub fn steps_problem(dt: f64, t_end: f64) -> Option<String> {
+    if !(dt > 0.0 && dt.is_finite() && t_end.is_finite()) {
+        return None; // reported on their own
+    }
+    let steps = (t_end / dt).round();
+    if t_end > 0.0 && steps < 1.0 {
+        return Some(format!(
+            "t_end = {t_end:?} is less than half a time step (dt = {dt:?}): the run would take no step"
+        ));
+    }
+    // 1e12 steps of even a 4 x 4 grid would take days.
+    if steps > 1e12 {
+        return Some(format!(
+            "t_end / dt = {t_end:?} / {dt:?} = {steps:.3e} steps: more than any run can take (at most 1e12)"
+        ));
+    }
+    None
+}
+
 impl Scene {
+    /// The first step time in `[t_from, t_end]` (every step's, or 100 001 of them
+    /// spread evenly over a longer run) where a schedule gives a value that is not
+    /// finite: the parameter's name, the time and the value.
+    pub fn schedule_gap(
+        &self,
+        info: &ModelInfo,
+        dt: f64,
+        t_from: f64,
+        t_end: f64,
+    ) -> Option<(String, f64, f64)> {
+        let schedule = self.schedule(info);
+        if schedule.is_empty() || !(dt > 0.0) || !(t_end >= t_from) {
+            return None;
+        }
+        let (n0, n1) = ((t_from / dt).round() as u64, (t_end / dt).round() as u64);
+        let stride = ((n1 - n0.min(n1)) / 100_000).max(1);
+        let times = (n0..=n1).step_by(stride as usize).chain([n1]);
+        for n in times {
+            let t = n as f64 * dt;
+            for sc in &schedule {
+                let v = sc.value.eval(&[t]);
+                if !v.is_finite() {
+                    return Some((info.params[sc.param].name.to_string(), t, v));
+                }
+            }
+        }
+        None
+    }
+
     /// The scheduled parameters (checked by [`Scene::check`]).
     pub fn schedule(&self, info: &ModelInfo) -> Vec<Scheduled> {
         let constants = self.constants();

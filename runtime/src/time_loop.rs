@@ -38,7 +38,7 @@ impl fmt::Display for BlowUp {
         };
         write!(
             f,
-            "the simulation blew up: `{}` is {}{past} at point ({}, {}) after step {} (t = {:.6})",
+            "the simulation blew up: `{}` is {:?}{past} at point ({}, {}) after step {} (t = {:.6})",
             self.slot, self.value, self.i, self.j, self.step, self.time
         )?;
         if !self.others.is_empty() {

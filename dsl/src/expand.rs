@@ -685,6 +685,9 @@ impl<'a> Expander<'a> {
         result
     }
 
+    /// An unknown name, with the nearest declared name of the kind asked for (a
+    /// function for a call, a switch for a condition, a field for an update) as a
+    /// suggestion.
     fn unknown(&self, ident: &ast::Ident, what: &str) -> Diagnostic {
         let mut d = Diagnostic::new(
             ErrorKind::UnknownName,
@@ -692,7 +695,25 @@ impl<'a> Expander<'a> {
             format!("unknown {what} `{}`", ident.name),
         )
         .label("not declared in this model");
-        if let Some(best) = closest(&ident.name, self.names.keys().map(String::as_str)) {
+        let fits = |sym: &Symbol| match what {
+            "function" => matches!(sym, Symbol::Fn(_)),
+            "switch" => matches!(sym, Symbol::Switch(_)),
+            "field" => matches!(sym, Symbol::Field(_)),
+            _ => !matches!(sym, Symbol::Fn(_) | Symbol::Switch(_)),
+        };
+        let declared = self
+            .names
+            .iter()
+            .filter(|(_, (sym, _))| fits(sym))
+            .map(|(n, _)| n.as_str());
+        // The model's own names first; a builtin function only if none is close.
+        let builtins = BUILTIN_FUNCTIONS
+            .iter()
+            .copied()
+            .filter(|_| what == "function");
+        if let Some(best) =
+            closest(&ident.name, declared).or_else(|| closest(&ident.name, builtins))
+        {
             d = d.help(format!("did you mean `{best}`?"));
         }
         d
@@ -1391,7 +1412,11 @@ impl<'a> Expander<'a> {
                     ident.span,
                     format!("no integrator `{other}` for an order-{order} field"),
                 )
-                .label("unknown integrator")
+                .label(if other == "semi_implicit_euler" {
+                    "this integrator needs a second-order field (`x''`)"
+                } else {
+                    "unknown integrator"
+                })
                 .help(if order == 1 {
                     "first-order fields use `forward_euler`"
                 } else {
@@ -1555,12 +1580,17 @@ fn rank_error(span: Span, message: String, got: Rank) -> Diagnostic {
     Diagnostic::new(ErrorKind::Rank, span, message).label(format!("this is a {}", got.keyword()))
 }
 
-/// The declared name nearest to a misspelt one, if any is close.
+/// The declared name nearest to a misspelt one, if any is close: a few edits away
+/// (one per three letters), or one that begins with it (`bound` for `bounded`).
+/// Ties go to the alphabetically first, so the message does not depend on the
+/// order of a hash map.
 fn closest<'b>(name: &str, candidates: impl Iterator<Item = &'b str>) -> Option<&'b str> {
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
         let d = edit_distance(name, c);
-        if d <= (name.len() / 3).max(1) && best.is_none_or(|(bd, _)| d < bd) {
+        let prefix = name.len() >= 3 && c.starts_with(name);
+        let close = d <= (name.len() / 3).max(1) || prefix;
+        if close && best.is_none_or(|(bd, bc)| d < bd || (d == bd && c < bc)) {
             best = Some((d, c));
         }
     }

@@ -39,6 +39,19 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model(&format!("{UPDATES}let e = lapl(phi)\n")),
         ),
         (
+            // A call suggests a function (here the model's `g`), never the field
+            // `u` one letter away.
+            "unknown_function_suggests_a_function",
+            ErrorKind::UnknownName,
+            model(&format!("{UPDATES}fn g(p) = p^2\nlet e = h'(phi) + u.x\n")),
+        ),
+        (
+            // A condition suggests a switch, and one the name begins (`therm`).
+            "unknown_switch",
+            ErrorKind::UnknownName,
+            model("update u'' = div(eps) + (if therm then 1 else 0)\nupdate phi' = lap9(phi)\n"),
+        ),
+        (
             "location_mixed",
             ErrorKind::Location,
             model(&format!("{UPDATES}let q = phi + u.x\n")),

@@ -274,6 +274,19 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: --vary takes NAME=V1,V2,... with finite numbers, not `{vary}`");
                 return 2;
             };
+            // What is varied must be settable in this scene, checked once rather
+            // than failing every run of the scan.
+            {
+                let (mut probe, entry) = match load(models, &scene) {
+                    Ok(x) => x,
+                    Err(code) => return code,
+                };
+                if let Err(e) = apply_sets(entry, &mut probe, &scene, &[(name.clone(), values[0])])
+                {
+                    eprintln!("error: {}", e.replacen("--set ", "--vary ", 1));
+                    return 2;
+                }
+            }
             let stem = scene
                 .file_stem()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
@@ -1114,6 +1127,17 @@ fn execute(
             eprintln!(
                 "note: --t-end {t} ends the run before the snapshots at t = {}",
                 later.join(", ")
+            );
+        }
+    }
+    {
+        let dt = *scene.spec.time.dt.get_ref();
+        let end = t_end.unwrap_or(scene.spec.time.t_end);
+        let steps = (end / dt).round();
+        if (steps * dt - end).abs() > 1e-9 * end.max(1.0) {
+            eprintln!(
+                "note: t_end = {end} is not a whole number of steps of {dt}: the run stops after {steps} steps, at t = {}",
+                steps * dt
             );
         }
     }

@@ -151,13 +151,35 @@ fn default_check_every() -> u64 {
 }
 
 /// One rule for all four sides, or one per side.
-#[derive(Deserialize, Debug, Clone)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum Sides {
     /// `u = "periodic"`: the same rule on every side.
     All(String),
     /// `u = { left = "...", top = "..." }`: a rule per side.
     Each(EachSide),
+}
+
+/// A string or a table, told apart by what the file holds, so that a mistake in
+/// the table (`lft = "hold"`) is reported as the table's (unknown field `lft`,
+/// expected one of the sides), not as "matches no variant".
+impl<'de> Deserialize<'de> for Sides {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct RuleOrTable;
+        impl<'de> serde::de::Visitor<'de> for RuleOrTable {
+            type Value = Sides;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a rule such as \"hold\", or rules by side: { left = \"...\", right = ..., bottom = ..., top = ... }")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Sides, E> {
+                Ok(Sides::All(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, m: A) -> Result<Sides, A::Error> {
+                EachSide::deserialize(serde::de::value::MapAccessDeserializer::new(m))
+                    .map(Sides::Each)
+            }
+        }
+        d.deserialize_any(RuleOrTable)
+    }
 }
 
 /// A rule for each side; a side left out falls back to a wider entry (the field's,
@@ -506,6 +528,29 @@ impl Scene {
                 "[grid]",
             ));
         }
+        if let Some(available) = available_memory()
+            && g.nx.checked_mul(g.ny).is_some_and(|c| c <= 1 << 30)
+        {
+            // Every slot's array with its halo, twice: the run keeps a copy of the
+            // last state that passed its checks.
+            let bytes = if self.precision_is_f32() { 4.0 } else { 8.0 };
+            let array = (g.nx + 2 * info.halo + 1) as f64 * (g.ny + 2 * info.halo + 1) as f64;
+            let need = 2.0 * info.slots.len() as f64 * array * bytes;
+            if need > available as f64 {
+                errors.push(self.whole(
+                    &format!(
+                        "a {} x {} grid needs about {:.1} GB ({} arrays of {:.2} GB and the copy of the last good state), more than the {:.1} GB this machine has available",
+                        g.nx,
+                        g.ny,
+                        need / 1e9,
+                        info.slots.len(),
+                        array * bytes / 1e9,
+                        available as f64 / 1e9
+                    ),
+                    "[grid]",
+                ));
+            }
+        }
         if !(s.time.t_end >= 0.0 && s.time.t_end.is_finite()) {
             errors.push(self.whole(
                 &format!(
@@ -525,7 +570,11 @@ impl Scene {
         if let Some(tip) = &s.output.tip
             && !(tip.level.is_finite() && tip.behind >= 0.0 && tip.behind.is_finite())
         {
-            errors.push(self.whole("output.tip needs a finite level and behind >= 0", "[output"));
+            errors.push(self.key(
+                "output.tip needs a finite level and behind >= 0",
+                "output",
+                "tip",
+            ));
         }
         if info.needs_square_cells && g.dx != g.dy {
             errors.push(self.whole(
@@ -628,9 +677,10 @@ impl Scene {
         if let Some(tip) = &s.output.tip
             && info.slot_index(&tip.field).is_none()
         {
-            errors.push(self.whole(
+            errors.push(self.key(
                 &format!("tip field `{}` is not a slot of `{}`", tip.field, info.name),
-                "[output",
+                "output",
+                "tip",
             ));
         }
         if let Some(tip) = &s.output.tip
@@ -643,21 +693,23 @@ impl Scene {
                 .filter(|d| d.is_energy)
                 .map(|d| d.name)
                 .collect();
-            errors.push(self.whole(
+            errors.push(self.key(
                 &format!(
                     "tip energy `{name}` is not a derived quantity of `{}` (its energies: {})",
                     info.name,
                     known.join(", ")
                 ),
-                "[output",
+                "output",
+                "tip",
             ));
         }
         if let Some(tip) = &s.output.tip
             && !(tip.near >= 0.0)
         {
-            errors.push(self.whole(
+            errors.push(self.key(
                 "output.tip.near must be a number of columns >= 0",
-                "[output",
+                "output",
+                "tip",
             ));
         }
         if !(s.output.every > 0.0) {
@@ -767,6 +819,42 @@ impl Scene {
     }
 
     /// A diagnostic pointing at the first occurrence of `anchor` in the file.
+    /// A diagnostic pointing at the line of `key` in table `[section]` (the key at
+    /// the start of a line after the section's header), or at the header if the
+    /// key is not written there.
+    fn key(&self, message: &str, section: &str, key: &str) -> Diagnostic {
+        let text = &self.file.text;
+        let header = format!("[{section}]");
+        let Some(from) = text.find(&header) else {
+            return self.whole(message, &format!("[{section}"));
+        };
+        let mut offset = from;
+        for line in text[from..].split_inclusive('\n') {
+            let at = offset;
+            offset += line.len();
+            if at == from {
+                continue; // the header's own line
+            }
+            let trimmed = line.trim_start();
+            if trimmed.starts_with('[') {
+                break;
+            }
+            if trimmed
+                .strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+            {
+                let start = at + (line.len() - trimmed.len());
+                return Diagnostic::new(
+                    ErrorKind::Invalid,
+                    Span::new(start, start + key.len()),
+                    message,
+                )
+                .label("this key");
+            }
+        }
+        self.whole(message, &header)
+    }
+
     fn whole(&self, message: &str, anchor: &str) -> Diagnostic {
         let start = self.file.text.find(anchor).unwrap_or(0);
         Diagnostic::new(
@@ -981,6 +1069,31 @@ impl Scene {
                 );
             }
         }
+        // A band the initial state already leaves would stop the run at its first
+        // check, with the initial state saved as the last good one.
+        for (name, [lo, hi]) in &self.spec.time.band {
+            let Some(f) = info.slot_index(name.get_ref()).and_then(|k| model.slot(k)) else {
+                continue;
+            };
+            let outside = f
+                .interior()
+                .indexed_iter()
+                .map(|((j, i), v)| (i, j, v.as_f64()))
+                .find(|(_, _, v)| !(*v >= *lo && *v <= *hi));
+            if let Some((i, j, v)) = outside {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(name),
+                        format!(
+                            "the initial state of `{}` is {v:?} at point ({i}, {j}), outside its band [{lo}, {hi}]",
+                            name.get_ref()
+                        ),
+                    )
+                    .label("this band"),
+                );
+            }
+        }
         // Outputs of a slot this specialisation does not allocate would silently be missing.
         let out = &self.spec.output;
         let tip = out.tip.iter().map(|t| &t.field);
@@ -1026,6 +1139,15 @@ pub struct Scheduled {
     pub param: usize,
     /// Its value as an expression of `t`.
     pub value: PointExpr,
+}
+
+/// The memory the system can still give (Linux: `MemAvailable` of
+/// `/proc/meminfo`), in bytes; `None` where it cannot be read.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
 /// Why a run from `t = 0` to `t_end` in steps of `dt` makes no sense, if it does not:

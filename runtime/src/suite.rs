@@ -65,10 +65,45 @@ pub struct Case {
 
 impl Suite {
     /// Reads and parses a suite file.
+    /// Every case's scene must exist (beside the suite file) and its `shape` be
+    /// one the report can measure, so a suite does not stop at its third case.
     pub fn load(path: &Path) -> Result<Suite, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read suite {}: {e}", path.display()))?;
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+        let suite: Suite = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let mut problems = Vec::new();
+        if !["speed", "path"].contains(&suite.measure.as_str()) {
+            problems.push(format!(
+                "measure is `speed` or `path`, not `{}`",
+                suite.measure
+            ));
+        }
+        for (k, case) in suite.cases.iter().enumerate() {
+            let scene = dir.join(&case.scene);
+            if !scene.is_file() {
+                problems.push(format!(
+                    "case {} (`{}`): no scene file {}",
+                    k + 1,
+                    case.label,
+                    scene.display()
+                ));
+            }
+            if let Some(s) = &case.shape
+                && !["straight", "branched"].contains(&s.as_str())
+            {
+                problems.push(format!(
+                    "case {} (`{}`): shape is `straight` or `branched`, not `{s}`",
+                    k + 1,
+                    case.label
+                ));
+            }
+        }
+        if problems.is_empty() {
+            Ok(suite)
+        } else {
+            Err(format!("{}: {}", path.display(), problems.join("; ")))
+        }
     }
 }
 
@@ -347,6 +382,30 @@ fn downscale(a: &ndarray::Array2<f64>, k: usize) -> ndarray::Array2<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A case whose scene is missing or whose shape the report cannot measure is
+    /// refused when the suite is read, before any case runs.
+    #[test]
+    fn a_suite_is_checked_whole_before_it_runs() {
+        let dir = std::env::temp_dir().join(format!("stagger-suite-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("a.toml"), "").unwrap();
+        let write = |text: &str| {
+            let p = dir.join("s.suite.toml");
+            std::fs::write(&p, text).unwrap();
+            Suite::load(&p)
+        };
+        let case = |scene: &str, shape: &str| {
+            format!("[[case]]\nscene = \"{scene}\"\nlabel = \"{scene}\"\nshape = \"{shape}\"\n")
+        };
+        let good = format!("title = \"t\"\n{}", case("a.toml", "straight"));
+        assert!(write(&good).is_ok());
+        let e = write(&format!("{good}{}", case("missing.toml", "straight"))).unwrap_err();
+        assert!(e.contains("case 2 (`missing.toml`): no scene file"), "{e}");
+        let e = write(&format!("{good}{}", case("a.toml", "wiggly"))).unwrap_err();
+        assert!(e.contains("not `wiggly`"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn classifies_tracks() {

@@ -3,7 +3,7 @@
 //! called. `tests/src/lib.rs` compiles models named `vec` and `now` to show it.
 
 use proc_macro2::{TokenStream, TokenTree};
-use stagger_dsl::codegen::names::{TYPE_NAMES, type_name};
+use stagger_dsl::codegen::names::{MODULE_CONSTS, TYPE_NAMES, type_name};
 use stagger_dsl::schedule::Strategy;
 
 /// Derive macros live in the macro namespace: a struct named `Debug` does not
@@ -112,4 +112,56 @@ fn a_model_never_takes_a_type_name_the_module_uses() {
         assert!(!TYPE_NAMES.contains(&ty.as_str()));
     }
     assert_eq!(type_name("allen_cahn"), "AllenCahn");
+}
+
+/// The names after `const` or `static` at the module's top level and in its impls
+/// (`const SLOT_USED: ...`), other than const generics (`const THERMAL: bool` in
+/// a generic parameter list, which come after `<` or `,`).
+fn declared_constants(tokens: TokenStream, out: &mut Vec<String>) {
+    let tokens: Vec<TokenTree> = tokens.into_iter().collect();
+    for (k, t) in tokens.iter().enumerate() {
+        match t {
+            TokenTree::Group(g) => declared_constants(g.stream(), out),
+            TokenTree::Ident(i) if i == "const" || i == "static" => {
+                // `<const X: bool, ...>` is a generic, `'static` a lifetime.
+                let generic = k > 0
+                    && matches!(&tokens[k - 1], TokenTree::Punct(p) if matches!(p.as_char(), '<' | ',' | '\''));
+                if let (false, Some(TokenTree::Ident(name)), Some(TokenTree::Punct(p))) =
+                    (generic, tokens.get(k + 1), tokens.get(k + 2))
+                    && p.as_char() == ':'
+                    && p.spacing() == proc_macro2::Spacing::Alone
+                {
+                    out.push(name.to_string());
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// If the generator starts defining a new constant, this fails until the name is
+/// in `MODULE_CONSTS` (so that no switch's const generic can take it).
+#[test]
+fn every_module_constant_is_reserved() {
+    for file in models() {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let c =
+            stagger_dsl::compile(&file, &text, Strategy::Fused).unwrap_or_else(|d| panic!("{d}"));
+        let switches: Vec<String> = c
+            .program
+            .switches
+            .iter()
+            .map(|s| s.name.to_ascii_uppercase())
+            .collect();
+        let mut names = Vec::new();
+        declared_constants(c.rust(None, None), &mut names);
+        assert!(names.iter().any(|n| n == "SLOT_USED"), "{file}: {names:?}");
+        for n in names {
+            assert!(
+                MODULE_CONSTS.contains(&n.as_str()) || switches.contains(&n),
+                "{file}: the generated module defines the constant `{n}`, which is not in \
+                 codegen::names::MODULE_CONSTS"
+            );
+        }
+    }
 }

@@ -419,14 +419,19 @@ pub fn stability_gate<T: Real>(
             ));
         } else {
             notes.push(format!(
-                "stability (derived from the model file at the initial state): the `{}` update {}: lambda = {:.4e} >= 0, a growth rate, which sets no time-step limit",
-                l.field, l.place, l.eigenvalue
+                "stability (derived from the model file at the initial state): the `{}` update {}: lambda = {:.4e}, {}, which sets no time-step limit",
+                l.field,
+                l.place,
+                l.eigenvalue,
+                if l.eigenvalue > 0.0 { "a growth rate" } else { "neither growth nor decay" }
             ));
         }
     }
-    // A growth rate is physics while a step grows the state by a little; one that
-    // more than doubles it every step (a negative diffusion coefficient or
-    // stiffness) blows up at any time step.
+    // A growth rate is physics while a step grows the state by a little. One that
+    // more than doubles it every step is either a wrong sign (a negative
+    // diffusion coefficient or modulus), which blows up, or a state that breaks
+    // faster than a step where a clamp holds it: said, not refused. (The
+    // estimate ignores clamps, holds and schedules: it is the equation's.)
     let growth = |l: &crate::limits::Limit| {
         if l.order == 2 {
             l.eigenvalue * dt * dt
@@ -439,23 +444,13 @@ pub fn stability_gate<T: Real>(
         .filter(|l| growth(l) > 1.0)
         .max_by(|a, b| growth(a).total_cmp(&growth(b)))
     {
-        let message = format!(
-            "the `{}` update {} grows: the linearised rate has eigenvalue {:.4e} > 0, which multiplies the state by {:.3e} or more every step of {dt}: it blows up at any time step",
+        notes.push(format!(
+            "warning: the `{}` update {} grows: its linearised rate has eigenvalue {:.4e} > 0, which multiplies a perturbation by {:.3e} or more every step of {dt}; unless a clamp or hold stops it, it blows up (a parameter of the wrong sign, such as a negative diffusion coefficient?)",
             worst.field,
             worst.place,
             worst.eigenvalue,
             1.0 + growth(worst)
-        );
-        if force {
-            notes.push(format!("warning (--force), running anyway: {message}"));
-        } else {
-            return Err(scene.render_error(
-                scene.spec.time.dt.span(),
-                &message,
-                "at this time step",
-                Some("a parameter with the wrong sign (a negative diffusion coefficient or modulus)? `--force` runs it anyway"),
-            ));
-        }
+        ));
     }
     if let Some(worst) = binding
         .iter()
@@ -1142,7 +1137,8 @@ fn execute(
         }
     }
     // Files older than this are not this run's (a folder may hold others).
-    let started = std::time::SystemTime::now() - std::time::Duration::from_millis(10);
+    // (Two seconds of slack for file systems that keep coarse times.)
+    let started = std::time::SystemTime::now() - std::time::Duration::from_secs(2);
     let opts = RunOptions {
         out: out.clone(),
         t_end,

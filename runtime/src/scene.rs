@@ -177,6 +177,11 @@ impl<'de> Deserialize<'de> for Sides {
                 EachSide::deserialize(serde::de::value::MapAccessDeserializer::new(m))
                     .map(Sides::Each)
             }
+            // `[left, right, bottom, top]`, which the derived form accepted too.
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, s: A) -> Result<Sides, A::Error> {
+                EachSide::deserialize(serde::de::value::SeqAccessDeserializer::new(s))
+                    .map(Sides::Each)
+            }
         }
         d.deserialize_any(RuleOrTable)
     }
@@ -531,15 +536,16 @@ impl Scene {
         if let Some(available) = available_memory()
             && g.nx.checked_mul(g.ny).is_some_and(|c| c <= 1 << 30)
         {
-            // Every slot's array with its halo, twice: the run keeps a copy of the
-            // last state that passed its checks.
+            // Every slot's array with its halo, and two f64 copies of it: the run
+            // keeps the last state that passed its checks (in f64, whatever the
+            // precision), and takes the next before it drops that one.
             let bytes = if self.precision_is_f32() { 4.0 } else { 8.0 };
             let array = (g.nx + 2 * info.halo + 1) as f64 * (g.ny + 2 * info.halo + 1) as f64;
-            let need = 2.0 * info.slots.len() as f64 * array * bytes;
+            let need = info.slots.len() as f64 * array * (bytes + 16.0);
             if need > available as f64 {
                 errors.push(self.whole(
                     &format!(
-                        "a {} x {} grid needs about {:.1} GB ({} arrays of {:.2} GB and the copy of the last good state), more than the {:.1} GB this machine has available",
+                        "a {} x {} grid needs about {:.1} GB ({} arrays of {:.2} GB and two f64 copies of the state for the last good one), more than the {:.1} GB this machine has available",
                         g.nx,
                         g.ny,
                         need / 1e9,
@@ -818,7 +824,6 @@ impl Scene {
         }
     }
 
-    /// A diagnostic pointing at the first occurrence of `anchor` in the file.
     /// A diagnostic pointing at the line of `key` in table `[section]` (the key at
     /// the start of a line after the section's header), or at the header if the
     /// key is not written there.
@@ -855,6 +860,7 @@ impl Scene {
         self.whole(message, &header)
     }
 
+    /// A diagnostic pointing at the first occurrence of `anchor` in the file.
     fn whole(&self, message: &str, anchor: &str) -> Diagnostic {
         let start = self.file.text.find(anchor).unwrap_or(0);
         Diagnostic::new(
@@ -1172,9 +1178,9 @@ pub fn steps_problem(dt: f64, t_end: f64) -> Option<String> {
 }
 
 impl Scene {
-    /// The first step time in `[t_from, t_end]` (every step's, or 100 001 of them
-    /// spread evenly over a longer run) where a schedule gives a value that is not
-    /// finite: the parameter's name, the time and the value.
+    /// The first step time in `[t_from, t_end)` (every step's, or about 100 000 of
+    /// them spread evenly over a longer run, and the last) where a schedule gives
+    /// a value that is not finite: the parameter's name, the time and the value.
     pub fn schedule_gap(
         &self,
         info: &ModelInfo,
@@ -1186,9 +1192,13 @@ impl Scene {
         if schedule.is_empty() || !(dt > 0.0) || !(t_end >= t_from) {
             return None;
         }
+        // The steps taken start at t = n dt for n in n0..n1.
         let (n0, n1) = ((t_from / dt).round() as u64, (t_end / dt).round() as u64);
-        let stride = ((n1 - n0.min(n1)) / 100_000).max(1);
-        let times = (n0..=n1).step_by(stride as usize).chain([n1]);
+        if n1 <= n0 {
+            return None;
+        }
+        let stride = ((n1 - n0) / 100_000).max(1);
+        let times = (n0..n1).step_by(stride as usize).chain([n1 - 1]);
         for n in times {
             let t = n as f64 * dt;
             for sc in &schedule {

@@ -26,8 +26,8 @@ const INTERNAL: &[&str] = &[
 /// (all but the names of `use` items, `Real`, which it cannot tell from paths).
 #[rustfmt::skip]
 pub const TYPE_NAMES: &[&str] = &[
-    // the module's own items and imports
-    "State", "Params", "Now", "Rings", "Saved", "Band", "Invariants", "Real",
+    // the module's own items and imports, its float type and `Self`
+    "State", "Params", "Now", "Rings", "Saved", "Band", "Invariants", "Real", "T", "Self",
     // the Rust prelude (2024 edition)
     "Option", "Some", "None", "Result", "Ok", "Err", "Vec", "Box", "String", "ToString",
     "ToOwned", "Clone", "Copy", "Send", "Sync", "Sized", "Unpin", "Drop", "Fn", "FnMut",
@@ -41,6 +41,12 @@ pub const TYPE_NAMES: &[&str] = &[
     "ParallelExtend", "ParallelBridge", "ParallelSlice", "ParallelSliceMut", "ParallelString",
     "ParallelDrainFull", "ParallelDrainRange",
 ];
+
+/// The constants a generated module defines (`pub const HALO`, `static INFO`, the
+/// `SLOT_USED` table): a switch's const generic never takes one of these names,
+/// or it would shadow the constant inside the module's impls. The test
+/// `every_module_constant_is_reserved` keeps the list complete.
+pub const MODULE_CONSTS: &[&str] = &["SOURCE", "IR", "HALO", "INFO", "SLOT_USED", "VARIANT"];
 
 /// `u.x` -> `u_x`; anything that is not an identifier character becomes `_`.
 pub fn sanitize(name: &str) -> String {
@@ -194,7 +200,10 @@ impl ModelNames {
             .map(|i| fns.fresh(&format!("derived_{}", sanitize(&i.name))))
             .collect();
         // Const generics shadow the module's own constants inside its impls.
-        let mut generics = Namer::reserving(&["T", "HALO", "SOURCE", "IR", "INFO"]);
+        let mut generics = Namer::reserving(&["T"]);
+        for c in MODULE_CONSTS {
+            generics.used.insert(c.to_string());
+        }
         let switches = prog
             .switches
             .iter()

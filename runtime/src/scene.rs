@@ -663,21 +663,29 @@ impl Scene {
                 }
             }
         }
-        for name in s
-            .output
-            .npy
-            .iter()
-            .chain(&s.output.png)
-            .chain(&s.output.vtk)
-        {
-            if info.slot_index(name).is_none() && !info.derived.iter().any(|d| d.name == name) {
-                errors.push(self.whole(
-                    &format!(
-                        "output `{name}` is neither a slot nor a derived quantity of `{}`",
-                        info.name
-                    ),
-                    "[output]",
-                ));
+        for (key, names) in [
+            ("npy", &s.output.npy),
+            ("png", &s.output.png),
+            ("vtk", &s.output.vtk),
+        ] {
+            for name in names {
+                if info.slot_index(name).is_none() && !info.derived.iter().any(|d| d.name == name) {
+                    let known: Vec<&str> = info
+                        .slots
+                        .iter()
+                        .map(|s| s.name)
+                        .chain(info.derived.iter().map(|d| d.name))
+                        .collect();
+                    errors.push(self.key(
+                        &format!(
+                            "output `{name}` is neither a slot nor a derived quantity of `{}` (it has: {})",
+                            info.name,
+                            known.join(", ")
+                        ),
+                        "output",
+                        key,
+                    ));
+                }
             }
         }
         if let Some(tip) = &s.output.tip

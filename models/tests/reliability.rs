@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{BIN, run_ok, stagger, tmp};
+use common::{BIN, run_ok, run_quiet, stagger, tmp};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -149,15 +149,7 @@ fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
     // A run to t = 8, whose newest checkpoint (t = 8) is then damaged: resuming to
     // t = 12 skips it with a warning, continues from t = 7, and ends the same.
     let damaged = dir.join("damaged");
-    let o = stagger(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        damaged.to_str().unwrap(),
-        "--quiet",
-        "--t-end",
-        "8",
-    ]);
+    let o = run_quiet(&scene, &damaged, &["--t-end", "8"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ck = checkpoints(&damaged);
     assert_eq!(ck.len(), 2, "keep = 2 checkpoints: {ck:?}");
@@ -300,15 +292,7 @@ fn a_refused_run_touches_nothing_and_a_new_run_removes_only_outputs() {
     let before = results(&out);
     let ckpts = checkpoints(&out);
     assert!(!ckpts.is_empty() && !before.is_empty());
-    let o = stagger(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--t-end",
-        "0.0009",
-        "--quiet",
-    ]);
+    let o = run_quiet(&scene, &out, &["--t-end", "0.0009"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("less than half a time step"), "{err}");

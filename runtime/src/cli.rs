@@ -808,22 +808,20 @@ fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, 
     // be in f32.
     let gated = if s.precision_is_f32() {
         s.setup::<f32>(entry.info, entry.build_f32)
-            .map(|mut setup| stability_gate(&s, &mut setup, false))
+            .map_err(|e| e.to_string())
+            .and_then(|mut setup| stability_gate(&s, &mut setup, false))
     } else {
         s.setup::<f64>(entry.info, entry.build_f64)
-            .map(|mut setup| stability_gate(&s, &mut setup, false))
+            .map_err(|e| e.to_string())
+            .and_then(|mut setup| stability_gate(&s, &mut setup, false))
     };
     match gated {
-        Ok(Ok(more)) => {
+        Ok(more) => {
             for n in notes.into_iter().chain(more) {
                 println!("{n}");
             }
             println!("{}: ok", scene.display());
             0
-        }
-        Ok(Err(e)) => {
-            eprint!("{e}");
-            1
         }
         Err(e) => {
             eprint!("{e}");

@@ -192,6 +192,12 @@ fn io_fail(what: &str, path: &Path, e: std::io::Error) -> RunFailure {
     }
 }
 
+/// A slot's or derived quantity's name as it begins its files: `u.x` -> `u_x`
+/// (`u_x_t100.npy`, `last_good_u_x.npy`).
+fn file_stem(name: &str) -> String {
+    name.replace('.', "_")
+}
+
 /// Removes what an earlier run of the same model in the same folder wrote (its tip
 /// record, summary, stability report, checkpoints, last good state and snapshots),
 /// so that nothing of it in the folder is older than this run. Only names this
@@ -199,7 +205,6 @@ fn io_fail(what: &str, path: &Path, e: std::io::Error) -> RunFailure {
 /// part of a time, a last good state `last_good.ckpt` or `last_good_<slot>.npy`;
 /// other files (`holiday_t2020.png`, `last_good_notes.txt`) are left alone.
 fn remove_stale_outputs(dir: &Path, info: &ModelInfo) -> std::io::Result<()> {
-    let file_stem = |n: &str| n.replace('.', "_");
     let outputs: Vec<String> = info
         .slots
         .iter()
@@ -263,7 +268,7 @@ fn write_last_good(
         let full =
             Array2::from_shape_vec((a.rows, a.cols), data.clone()).expect("the array's own shape");
         let interior = full.slice(ndarray::s![h..a.rows - h, h..a.cols - h]);
-        let p = dir.join(format!("last_good_{}.npy", a.slot.replace('.', "_")));
+        let p = dir.join(format!("last_good_{}.npy", file_stem(&a.slot)));
         write_npy(&p, interior)?;
     }
     Ok(())
@@ -559,9 +564,7 @@ pub fn run<T: Real>(
                                 .filter(|v| v.is_finite())
                                 .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)))
                         };
-                        let p = rec
-                            .out
-                            .join(format!("{}_t{}.png", name.replace('.', "_"), ts));
+                        let p = rec.out.join(format!("{}_t{}.png", file_stem(name), ts));
                         let title = format!("{name} at t = {ts}  ({})", scene.file.name);
                         crate::plots::field_png(&p, a.view(), lo, hi, &title)
                             .map_err(|e| io_fail("a picture", &p, e))?;
@@ -583,9 +586,7 @@ pub fn run<T: Real>(
                 for name in &spec.output.npy {
                     if let Some(a) = values(setup, name, t) {
                         rec.check_output(name, t, &a);
-                        let p = rec
-                            .out
-                            .join(format!("{}_t{}.npy", name.replace('.', "_"), ts));
+                        let p = rec.out.join(format!("{}_t{}.npy", file_stem(name), ts));
                         write_npy(&p, a.view()).map_err(|e| io_fail("an array", &p, e))?;
                     }
                 }

@@ -1086,14 +1086,9 @@ impl Scene {
         // A band the initial state already leaves would stop the run at its first
         // check, with the initial state saved as the last good one.
         for (name, [lo, hi]) in &self.spec.time.band {
-            let Some(f) = info.slot_index(name.get_ref()).and_then(|k| model.slot(k)) else {
-                continue;
-            };
-            let outside = f
-                .interior()
-                .indexed_iter()
-                .map(|((j, i), v)| (i, j, v.as_f64()))
-                .find(|(_, _, v)| !(*v >= *lo && *v <= *hi));
+            let outside = info
+                .slot_index(name.get_ref())
+                .and_then(|k| crate::time_loop::outside_band(&*model, k, *lo, *hi));
             if let Some((i, j, v)) = outside {
                 errors.push(
                     Diagnostic::new(

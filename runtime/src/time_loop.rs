@@ -84,6 +84,24 @@ pub fn check_finite<T: Real>(model: &dyn Model<T>, step: u64, time: f64) -> Resu
     found.map_or(Ok(()), Err)
 }
 
+/// The first interior point `(i, j)` of slot `slot` whose value is outside
+/// `[lo, hi]` (NaN is outside), and the value; `None` if the slot is not allocated.
+pub fn outside_band<T: Real>(
+    model: &dyn Model<T>,
+    slot: usize,
+    lo: f64,
+    hi: f64,
+) -> Option<(usize, usize, f64)> {
+    let f = model.slot(slot)?;
+    if !f.is_allocated() {
+        return None;
+    }
+    f.interior()
+        .indexed_iter()
+        .map(|((j, i), v)| (i, j, v.as_f64()))
+        .find(|(_, _, v)| !(*v >= lo && *v <= hi))
+}
+
 /// The first interior value of slot `slot` outside `[lo, hi]`, as a message that
 /// names the slot, the point, the value, the step and the time.
 pub fn check_band<T: Real>(
@@ -94,15 +112,7 @@ pub fn check_band<T: Real>(
     step: u64,
     time: f64,
 ) -> Option<String> {
-    let f = model.slot(slot)?;
-    if !f.is_allocated() {
-        return None;
-    }
-    let (j, i, v) = f
-        .interior()
-        .indexed_iter()
-        .map(|((j, i), v)| (j, i, v.as_f64()))
-        .find(|(_, _, v)| !(*v >= lo && *v <= hi))?;
+    let (i, j, v) = outside_band(model, slot, lo, hi)?;
     Some(format!(
         "`{}` left its band [{lo}, {hi}]: it is {v} at point ({i}, {j}) after step {step} (t = {time:.6})",
         model.info().slots[slot].name

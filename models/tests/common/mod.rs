@@ -25,8 +25,8 @@ pub fn stagger(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
-/// `stagger run SCENE --out OUT --quiet EXTRA...`, which must succeed.
-pub fn run_ok(scene: &Path, out: &Path, extra: &[&str]) {
+/// `stagger run SCENE --out OUT --quiet EXTRA...`, its exit status and output.
+pub fn run_quiet(scene: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "run",
         scene.to_str().unwrap(),
@@ -35,10 +35,16 @@ pub fn run_ok(scene: &Path, out: &Path, extra: &[&str]) {
         "--quiet",
     ];
     args.extend_from_slice(extra);
-    let o = stagger(&args);
+    stagger(&args)
+}
+
+/// [`run_quiet`], which must succeed.
+pub fn run_ok(scene: &Path, out: &Path, extra: &[&str]) {
+    let o = run_quiet(scene, out, extra);
     assert!(
         o.status.success(),
-        "stagger {args:?} failed ({}):\n{}",
+        "stagger run {} {extra:?} failed ({}):\n{}",
+        scene.display(),
         o.status,
         String::from_utf8_lossy(&o.stderr)
     );

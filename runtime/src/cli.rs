@@ -750,11 +750,19 @@ fn edit_scene(
             .and_then(|mut t| t.remove("v"))
             .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
         let mut parts: Vec<String> = key.trim().split('.').map(str::to_string).collect();
-        // Keys of [initial] and [boundary] are slot names, which contain dots.
+        // Keys of [initial] and [boundary] are slot names, which contain dots; a
+        // boundary key may end in a side (`boundary.u.x.right`).
         if parts.len() > 2 && ["initial", "boundary"].contains(&parts[0].as_str()) {
+            let side = (parts[0] == "boundary" && SIDES.contains(&parts[parts.len() - 1].as_str()))
+                .then(|| parts.pop())
+                .flatten();
             let rest = parts[1..].join(".");
             parts.truncate(1);
             parts.push(rest);
+            if let Some(side) = side {
+                spread_rule(&mut doc, &parts[1]);
+                parts.push(side);
+            }
         }
         // Initial conditions and schedules are expressions: text, whatever it looks like.
         let value = if ["initial", "schedule"].contains(&parts[0].as_str()) {
@@ -791,6 +799,24 @@ fn edit_scene(
     )
     .map_err(|e| format!("cannot write {}: {e}", edited.display()))?;
     Ok(edited)
+}
+
+/// The sides a boundary rule names.
+const SIDES: [&str; 4] = ["left", "right", "bottom", "top"];
+
+/// Before one side of `boundary.<slot>` is set: a rule given as one string for
+/// every side becomes the table of its four sides, so that the other three keep it.
+fn spread_rule(doc: &mut toml::Table, slot: &str) {
+    let Some(toml::Value::Table(boundary)) = doc.get_mut("boundary") else {
+        return;
+    };
+    if let Some(toml::Value::String(rule)) = boundary.get(slot) {
+        let sides = SIDES
+            .iter()
+            .map(|s| (s.to_string(), toml::Value::String(rule.clone())))
+            .collect();
+        boundary.insert(slot.to_string(), toml::Value::Table(sides));
+    }
 }
 
 /// `stagger check SCENE`: the scene's own checks, the model's, and the stability
@@ -1215,5 +1241,37 @@ fn execute(
             );
             0
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::edit_scene;
+
+    /// `--set boundary.<slot>.<side>=RULE` changes that side of the slot's rule and
+    /// keeps the others, whether the rule was a table of sides or one string.
+    #[test]
+    fn a_set_reaches_one_side_of_a_slot_whose_name_has_a_dot() {
+        let dir = std::env::temp_dir().join(format!("stagger-edit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let scene = dir.join("s.toml");
+        std::fs::write(
+            &scene,
+            "[boundary]\n\"u.x\" = { left = \"mirror_odd@cell\", right = \"hold\" }\nphi = \"zero_flux\"\n",
+        )
+        .unwrap();
+        let edits = [
+            "boundary.u.x.right=\"free\"".to_string(),
+            "boundary.phi.top=\"hold\"".to_string(),
+        ];
+        let edited = edit_scene(&scene, &edits, Some(&dir)).unwrap();
+        let doc: toml::Table = toml::from_str(&std::fs::read_to_string(edited).unwrap()).unwrap();
+        let b = doc["boundary"].as_table().unwrap();
+        assert_eq!(b["u.x"]["right"].as_str(), Some("free"));
+        assert_eq!(b["u.x"]["left"].as_str(), Some("mirror_odd@cell"));
+        assert_eq!(b["phi"]["top"].as_str(), Some("hold"));
+        assert_eq!(b["phi"]["left"].as_str(), Some("zero_flux"));
+        assert_eq!(b.len(), 2, "no key `u.x.right` beside the slots: {b:?}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

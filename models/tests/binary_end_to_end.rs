@@ -104,6 +104,73 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `stagger scan` runs the scene once per value, with the same scene edits for
+/// every run (`--set time.t_end=...`, as `run` takes them), and prints one row each.
+#[test]
+fn a_scan_runs_each_value_with_the_scene_edits() {
+    let dir = tmp("e2e-scan");
+    let scene = short_scene(&dir);
+    let out = dir.join("scan");
+    // A mistake in the edited scene (a snapshot after the end) is said once.
+    let o = stagger(&[
+        "scan",
+        scene.to_str().unwrap(),
+        "--vary",
+        "D=1,1.5",
+        "--set",
+        "time.t_end=2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.matches("after the end of the run").count(), 1, "{err}");
+    assert!(!out.join("D_1").exists(), "a refused scan started a run");
+    let o = stagger(&[
+        "scan",
+        scene.to_str().unwrap(),
+        "--vary",
+        "D=1,1.5",
+        "--set",
+        "time.t_end=2",
+        "--set",
+        "output.snapshots=[1]",
+        "--set",
+        "Ec=1.1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "scan failed ({}):\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let table = std::fs::read_to_string(out.join("scan.md")).unwrap();
+    assert_eq!(
+        table.lines().count(),
+        4,
+        "a header, a rule and two rows:\n{table}"
+    );
+    for d in ["1", "1.5"] {
+        let s = summary(&out.join(format!("D_{d}")));
+        assert_eq!(
+            s["t_end"].as_f64(),
+            Some(2.0),
+            "the scene edit did not reach D = {d}"
+        );
+        let param = |name: &str| {
+            s["params"]
+                .as_array()
+                .and_then(|ps| ps.iter().find(|p| p[0] == name))
+                .and_then(|p| p[1].as_f64())
+        };
+        assert_eq!(param("D"), Some(d.parse().unwrap()));
+        assert_eq!(param("Ec"), Some(1.1));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `stagger check` on the chapter-3 scene with one edit: it must fail, and its
 /// message must contain every one of `needles`.
 fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {

@@ -269,13 +269,25 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: {e}");
                 return 2;
             }
-            let Ok(sets) = parse_sets(&set) else { return 2 };
+            // Scene keys (`time.dt=0.001`) edit the scene once for every run, as
+            // `run --set` does; the others set constants or parameters.
+            let Some((edits, sets)) = split_sets(set) else {
+                return 2;
+            };
             let Some((name, values)) = parse_vary(&vary) else {
                 eprintln!("error: --vary takes NAME=V1,V2,... with finite numbers, not `{vary}`");
                 return 2;
             };
-            // What is varied must be settable in this scene, checked once rather
-            // than failing every run of the scan.
+            let stem = scene
+                .file_stem()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("scan_{stem}")));
+            let scene = match scene_with_edits(&scene, &edits, Some(&out)) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            // What is varied must be settable in this scene, and the scene right,
+            // checked once rather than failing every run of the scan.
             {
                 let (mut probe, entry) = match load(models, &scene) {
                     Ok(x) => x,
@@ -286,11 +298,12 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     eprintln!("error: {}", e.replacen("--set ", "--vary ", 1));
                     return 2;
                 }
+                // A mistake in the scene itself is said once, not once per value.
+                if let Err(e) = probe.check(entry.info) {
+                    eprint!("{e}");
+                    return 1;
+                }
             }
-            let stem = scene
-                .file_stem()
-                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("scan_{stem}")));
             let mut rows = Vec::new();
             let mut failed = 0;
             for v in &values {

@@ -200,6 +200,34 @@ fn a_time_step_past_the_stability_limit_is_refused_with_a_location() {
     );
 }
 
+/// The stability check takes a scheduled parameter at its value at t = 0, which
+/// is what every step uses, not the [params] value the schedule overrides.
+#[test]
+fn the_stability_check_reads_a_scheduled_parameter_at_the_start() {
+    let dir = tmp("e2e-scheduled-D");
+    // D = 8 is past the nine-point diffusion limit 3 dx^2 / (8 D) at dt = 0.002.
+    let scene = |name: &str, schedule: &str| {
+        let path = dir.join(name);
+        let text = include_str!("../scenes/ch3_eta20.toml").replace("D = 1.0", "D = 8.0")
+            + &format!("\n[schedule]\nD = \"{schedule}\"\n");
+        std::fs::write(&path, text).unwrap();
+        stagger(&["check", path.to_str().unwrap()])
+    };
+    let ok = scene("overridden.toml", "1 + 0 t");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let refused = scene("held.toml", "8 + 0 t");
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("past the stability limit"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_misspelt_parameter_is_reported_at_its_line_with_a_caret() {
     check_refuses(

@@ -420,7 +420,16 @@ pub fn stability_gate<T: Real>(
     let prog = crate::limits::program(info.source, info.source_path)
         .map_err(|e| format!("error: the model's own source does not compile:\n{e}"))?;
     setup.boundaries.apply(&mut *setup.model);
+    // The parameters as the first step has them: a scheduled one at t = 0, not
+    // its [params] value (a ramped load starts where the ramp does).
+    let before = setup.model.params();
+    for sc in scene.schedule(info) {
+        setup.model.set_param(sc.param, sc.value.eval(&[0.0]));
+    }
     let limits = crate::limits::predict(&*setup.model, &prog, 0.0);
+    for (k, v) in before.into_iter().enumerate() {
+        setup.model.set_param(k, v);
+    }
     let dt = *scene.spec.time.dt.get_ref();
     let mut notes = Vec::new();
     let binding = crate::limits::binding(&limits);
@@ -444,7 +453,7 @@ pub fn stability_gate<T: Real>(
     // more than doubles it every step is either a wrong sign (a negative
     // diffusion coefficient or modulus), which blows up, or a state that breaks
     // faster than a step where a clamp holds it: said, not refused. (The
-    // estimate ignores clamps, holds and schedules: it is the equation's.)
+    // estimate ignores clamps and holds: it is the equation's.)
     let growth = |l: &crate::limits::Limit| {
         if l.order == 2 {
             l.eigenvalue * dt * dt

@@ -111,35 +111,21 @@ fn a_scan_runs_each_value_with_the_scene_edits() {
     let dir = tmp("e2e-scan");
     let scene = short_scene(&dir);
     let out = dir.join("scan");
+    let scan = |sets: &[&str]| {
+        let mut args = vec!["scan", scene.to_str().unwrap(), "--vary", "D=1,1.5"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        args.extend(["--out", out.to_str().unwrap()]);
+        stagger(&args)
+    };
     // A mistake in the edited scene (a snapshot after the end) is said once.
-    let o = stagger(&[
-        "scan",
-        scene.to_str().unwrap(),
-        "--vary",
-        "D=1,1.5",
-        "--set",
-        "time.t_end=2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = scan(&["time.t_end=2"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.matches("after the end of the run").count(), 1, "{err}");
     assert!(!out.join("D_1").exists(), "a refused scan started a run");
-    let o = stagger(&[
-        "scan",
-        scene.to_str().unwrap(),
-        "--vary",
-        "D=1,1.5",
-        "--set",
-        "time.t_end=2",
-        "--set",
-        "output.snapshots=[1]",
-        "--set",
-        "Ec=1.1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = scan(&["time.t_end=2", "output.snapshots=[1]", "Ec=1.1"]);
     assert!(
         o.status.success(),
         "scan failed ({}):\n{}",

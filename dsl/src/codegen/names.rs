@@ -200,10 +200,7 @@ impl ModelNames {
             .map(|i| fns.fresh(&format!("derived_{}", sanitize(&i.name))))
             .collect();
         // Const generics shadow the module's own constants inside its impls.
-        let mut generics = Namer::reserving(&["T"]);
-        for c in MODULE_CONSTS {
-            generics.used.insert(c.to_string());
-        }
+        let mut generics = Namer::reserving(&[&["T"], MODULE_CONSTS].concat());
         let switches = prog
             .switches
             .iter()

@@ -152,8 +152,21 @@ impl<'a> Expander<'a> {
                     ident.span,
                     format!("`{}` is a builtin name and cannot be redefined", ident.name),
                 )
-                .label("choose another name"),
+                .label("choose another name")
+                .help(format!(
+                    "the builtin names are {} and `t`",
+                    BUILTIN_FUNCTIONS
+                        .iter()
+                        .map(|n| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
             );
+            // The name still stands for what was declared, so that its uses add
+            // no errors of their own (the model is refused anyway).
+            self.names
+                .entry(ident.name.clone())
+                .or_insert((sym, ident.span));
             return;
         }
         if let Some((prev, prev_span)) = self.names.get(&ident.name) {
@@ -235,10 +248,22 @@ impl<'a> Expander<'a> {
                         .label("second grid declaration")
                         .note(prev, "first declared here");
                         self.error(d);
+                        // Its names still stand for the spacings, so that their
+                        // uses add no errors of their own.
+                        for (axis, n) in [dx, dy].into_iter().enumerate() {
+                            self.names
+                                .entry(n.name.clone())
+                                .or_insert((Symbol::Spacing(axis as u8), n.span));
+                        }
                         continue;
                     }
                     grid_seen = Some(*span);
                     self.module.spacing_names = [dx.name.clone(), dy.name.clone()];
+                    // Defined here, in file order, so that a later statement
+                    // reusing a spacing's name is the second definition.
+                    for (axis, n) in [dx, dy].into_iter().enumerate() {
+                        self.define(n, Symbol::Spacing(axis as u8));
+                    }
                 }
                 Item::Param { name, doc, .. } => {
                     let index = self.module.params.len() as u32;
@@ -263,6 +288,18 @@ impl<'a> Expander<'a> {
                     self.let_state.push(Lazy::Pending);
                 }
                 Item::Fn(f) => {
+                    for (k, p) in f.params.iter().enumerate() {
+                        if let Some(first) = f.params[..k].iter().find(|q| q.name == p.name) {
+                            let d = Diagnostic::new(
+                                ErrorKind::Duplicate,
+                                p.span,
+                                format!("`{}` is a parameter of `{}` twice", p.name, f.name.name),
+                            )
+                            .label("second parameter of this name")
+                            .note(first.span, "first here");
+                            self.error(d);
+                        }
+                    }
                     self.define(&f.name, Symbol::Fn(self.fn_decls.len()));
                     self.module.functions.push(f.name.name.clone());
                     self.fn_decls.push(f);
@@ -271,13 +308,16 @@ impl<'a> Expander<'a> {
                 Item::Update(_) => {}
             }
         }
-        let [dx, dy] = self.module.spacing_names.clone();
-        for (axis, n) in [dx, dy].into_iter().enumerate() {
-            let ident = ast::Ident {
-                name: n,
-                span: grid_seen.unwrap_or_default(),
-            };
-            self.define(&ident, Symbol::Spacing(axis as u8));
+        // Without a grid statement the spacings keep their default names.
+        if grid_seen.is_none() {
+            let [dx, dy] = self.module.spacing_names.clone();
+            for (axis, n) in [dx, dy].into_iter().enumerate() {
+                let ident = ast::Ident {
+                    name: n,
+                    span: Span::default(),
+                };
+                self.define(&ident, Symbol::Spacing(axis as u8));
+            }
         }
     }
 
@@ -1061,10 +1101,12 @@ impl<'a> Expander<'a> {
         let arity = if let Some(k) = user_fn {
             self.fn_decls[k].params.len()
         } else {
+            // The scalar functions' arities are `Func`'s, so a builtin added there
+            // can be called.
             match name.name.as_str() {
-                "dot" | "pow" | "min" | "max" | "vec" => 2,
-                "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg"
-                | "tanh" | "exp" | "log" | "sqrt" | "abs" | "sin" | "cos" => 1,
+                "dot" | "pow" | "vec" => 2,
+                "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg" => 1,
+                other if let Some(f) = Func::from_name(other) => f.arity(),
                 _ => {
                     let d = match self.names.get(&name.name) {
                         Some((sym, _)) => Diagnostic::new(
@@ -1455,6 +1497,20 @@ impl<'a> Expander<'a> {
                     ) else {
                         continue;
                     };
+                    let arena = &self.module.arena;
+                    if let (Some(a), Some(b)) = (arena.as_num(lo), arena.as_num(hi))
+                        && !(a <= b)
+                    {
+                        let d = Diagnostic::new(
+                            ErrorKind::Invalid,
+                            c.span,
+                            format!("`clamp [{a}, {b}]` has its lower bound above the upper"),
+                        )
+                        .label("empty range")
+                        .help("write the bounds as `clamp [lo, hi]` with lo <= hi");
+                        self.error(d);
+                        continue;
+                    }
                     ConstraintDef::Clamp { lo, hi }
                 }
                 ast::ConstraintKind::Irreversible { below } => {

@@ -28,6 +28,8 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
     pest::set_error_detail(true);
     let mut pairs = ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text))?;
     let file = pairs.next().expect("the file rule always yields one pair");
+    check_line_products(&file, text)?;
+    check_repeated_clauses(&file)?;
     let mut inner = file.into_inner();
     let model_decl = inner
         .next()
@@ -47,6 +49,83 @@ pub fn parse(text: &str) -> Result<Model, Diagnostic> {
         check_depth(e)?;
     }
     Ok(Model { name, doc, items })
+}
+
+/// Refuses a factor that begins a line and so multiplies the line before
+/// (`- V'(phi)` on one line, `g'(phi) (E - Ec)` on the next: an operator
+/// forgotten at the line break reads as a product). Statements span lines
+/// freely; a product across lines is written with `*`.
+fn check_line_products(file: &Pair<Rule>, text: &str) -> Result<(), Diagnostic> {
+    for p in file.clone().into_inner().flatten() {
+        if p.as_rule() != Rule::juxtaposed {
+            continue;
+        }
+        let start = p.as_span().start();
+        let before = text[..start].trim_end_matches([' ', '\t', '\r']);
+        if before.ends_with('\n') || before.is_empty() {
+            let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+            let first = text[start..line_end].trim_end();
+            return Err(Diagnostic::new(
+                ErrorKind::Syntax,
+                Span::new(start, start + first.len().max(1)),
+                "this line begins with a factor, which would multiply the line before",
+            )
+            .label("a product across a line break")
+            .help("an operator missing at the end of the line before? To multiply, end that line with `*`"));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a clause given twice on one update: a second `by` or `traction`
+/// (each names one thing), or a second constraint of one kind under the same
+/// guard (`clamp [1, 0]` then `clamp [0, 2]`), of which only one could be meant.
+fn check_repeated_clauses(file: &Pair<Rule>) -> Result<(), Diagnostic> {
+    for update in file
+        .clone()
+        .into_inner()
+        .filter(|p| p.as_rule() == Rule::update_decl)
+    {
+        let mut seen: Vec<(Rule, String, Span)> = Vec::new();
+        for c in update.into_inner() {
+            let rule = c.as_rule();
+            if !matches!(
+                rule,
+                Rule::by_clause
+                    | Rule::traction_clause
+                    | Rule::clamp_clause
+                    | Rule::irreversible_clause
+                    | Rule::hold_clause
+            ) {
+                continue;
+            }
+            let guard = c
+                .clone()
+                .into_inner()
+                .find(|p| p.as_rule() == Rule::guard)
+                .map(|g| g.as_str().split_whitespace().collect::<Vec<_>>().join(" "))
+                .unwrap_or_default();
+            let here = span(&c);
+            if let Some((_, _, first)) = seen.iter().find(|(r, g, _)| *r == rule && *g == guard) {
+                let word = c.as_str().split_whitespace().next().unwrap_or("");
+                let same_guard = if guard.is_empty() {
+                    ""
+                } else {
+                    " under the same guard"
+                };
+                return Err(Diagnostic::new(
+                    ErrorKind::Invalid,
+                    here,
+                    format!("a second `{word}` clause on this update{same_guard}"),
+                )
+                .label("given again here")
+                .note(*first, "first given here")
+                .help("keep one; constraints under different switches take `if s` / `if not s`"));
+            }
+            seen.push((rule, guard, here));
+        }
+    }
+    Ok(())
 }
 
 /// Refuses text nested deeper than [`MAX_NESTING`] before the recursive parser

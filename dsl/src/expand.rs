@@ -85,6 +85,9 @@ pub fn expand(model: &ast::Model, file: SourceFile) -> Result<Module, Vec<Diagno
     if ex.errors.is_empty() {
         Ok(ex.module)
     } else {
+        // In file order, whichever pass found them (stable: errors at one place
+        // keep the order they were found in).
+        ex.errors.sort_by_key(|d| d.span.start);
         Err(ex.errors)
     }
 }
@@ -99,6 +102,8 @@ struct Expander<'a> {
     let_state: Vec<Lazy<Value>>,
     /// Names of the lets being expanded, innermost last, for cycle messages.
     let_stack: Vec<usize>,
+    /// The functions being expanded, innermost last (for the chain of a cycle).
+    fn_stack: Vec<usize>,
     fn_decls: Vec<&'a ast::FnDecl>,
     fn_state: Vec<Lazy<SymId>>,
     /// Parameter names of the function body being expanded.
@@ -134,6 +139,7 @@ impl<'a> Expander<'a> {
             let_decls: Vec::new(),
             let_state: Vec::new(),
             let_stack: Vec::new(),
+            fn_stack: Vec::new(),
             fn_decls: Vec::new(),
             fn_state: Vec::new(),
             fn_args: None,
@@ -683,12 +689,26 @@ impl<'a> Expander<'a> {
             Lazy::Failed => return Err(()),
             Lazy::InProgress => {
                 let f = self.fn_decls[k];
+                let start = self.fn_stack.iter().position(|&x| x == k).unwrap_or(0);
+                let mut chain: Vec<String> = self.fn_stack[start..]
+                    .iter()
+                    .map(|&x| self.fn_decls[x].name.name.clone())
+                    .collect();
+                chain.push(f.name.name.clone());
+                let label = if chain.len() > 2 {
+                    format!(
+                        "through {}: recursive functions have no expansion",
+                        chain.join(" -> ")
+                    )
+                } else {
+                    "recursive functions have no expansion".to_string()
+                };
                 let d = Diagnostic::new(
                     ErrorKind::Cycle,
                     f.name.span,
                     format!("function `{}` calls itself", f.name.name),
                 )
-                .label("recursive functions have no expansion");
+                .label(label);
                 self.error(d);
                 self.fn_state[k] = Lazy::Failed;
                 return Err(());
@@ -700,7 +720,9 @@ impl<'a> Expander<'a> {
         let saved = self
             .fn_args
             .replace(f.params.iter().map(|p| p.name.clone()).collect());
+        self.fn_stack.push(k);
         let v = self.expand(&f.body);
+        self.fn_stack.pop();
         self.fn_args = saved;
         let result = match v {
             Ok(v) if v.rank == Rank::Scalar => Ok(v.comps[0]),
@@ -741,11 +763,15 @@ impl<'a> Expander<'a> {
             "field" => matches!(sym, Symbol::Field(_)),
             _ => !matches!(sym, Symbol::Fn(_) | Symbol::Switch(_)),
         };
+        // A one-letter value is one edit from every other short name, which is
+        // no hint: only the same letter in the other case is suggested.
+        let one_letter = what != "function" && ident.name.chars().count() == 1;
         let declared = self
             .names
             .iter()
             .filter(|(_, (sym, _))| fits(sym))
-            .map(|(n, _)| n.as_str());
+            .map(|(n, _)| n.as_str())
+            .filter(|n| !one_letter || n.eq_ignore_ascii_case(&ident.name));
         // The model's own names first; a builtin function only if none is close.
         let builtins = BUILTIN_FUNCTIONS
             .iter()
@@ -909,7 +935,16 @@ impl<'a> Expander<'a> {
             return Ok(Value::scalar(self.module.arena.time()));
         }
         let Some(&(sym, _)) = self.names.get(&ident.name) else {
-            let d = self.unknown(ident, "name");
+            let d = if BUILTIN_FUNCTIONS.contains(&ident.name.as_str()) {
+                Diagnostic::new(
+                    ErrorKind::Role,
+                    ident.span,
+                    format!("`{}` is a builtin function and has no value", ident.name),
+                )
+                .label("call it: write the argument in parentheses right after the name")
+            } else {
+                self.unknown(ident, "name")
+            };
             self.error(d);
             return Err(());
         };
@@ -1318,6 +1353,17 @@ impl<'a> Expander<'a> {
                 self.error(d);
                 return Err(());
             }
+            None if wrt.name == "t" => {
+                let d = Diagnostic::new(
+                    ErrorKind::Role,
+                    wrt.span,
+                    "cannot differentiate with respect to the time `t`",
+                )
+                .label("the time")
+                .help("a rate in time is an update's left-hand side, `phi' = ...`");
+                self.error(d);
+                return Err(());
+            }
             None => {
                 let d = self.unknown(wrt, "name");
                 self.error(d);
@@ -1555,7 +1601,7 @@ impl<'a> Expander<'a> {
             ErrorKind::Invalid,
             name.span,
             format!(
-                "`traction {}` needs a `let` declared before this update",
+                "`traction {}` needs a `let` of the model (the stress)",
                 name.name
             ),
         )

@@ -241,12 +241,32 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
             c as u32
         )),
         Some('"') => d.help("a doc string opens and closes with `\"` on the same line"),
+        Some('^') => d.help("a power of a power: write `(a^b)^c` or `a^(b^c)`"),
         _ => d,
     };
-    match unclosed_paren(&text[..start.min(text.len())]) {
+    // The `(` open where parsing stopped, if no `)` later closes it.
+    match unclosed_paren(&text[..start.min(text.len())]).filter(|&p| !closed_later(text, p)) {
         Some(p) => d.note(Span::new(p, p + 1), "this `(` is not closed"),
         None => d,
     }
+}
+
+/// Whether the `(` at `open` is matched by a `)` somewhere after it.
+fn closed_later(text: &str, open: usize) -> bool {
+    let mut depth = 0i64;
+    for (_, c) in code_chars(&text[open..]) {
+        match c {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return true;
+                }
+            }
+            _ => {}
+        }
+    }
+    false
 }
 
 /// The grammar's punctuation: what a statement may lack where it stops parsing.
@@ -319,8 +339,12 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::kw_spacing => "`spacing`",
         Rule::kw_below => "`below`",
         Rule::kw_until => "`until`",
-        Rule::kw_traction => "`traction`",
-        Rule::component_name => "a component (x, y, xx, xy, yy)",
+        Rule::kw_by
+        | Rule::kw_clamp
+        | Rule::kw_irreversible
+        | Rule::kw_hold
+        | Rule::kw_traction => "a clause (by, clamp, irreversible, hold, traction)",
+        Rule::component_name => "a component (x, y, xx, xy, yx, yy)",
         Rule::grid_decl
         | Rule::param_decl
         | Rule::const_decl

@@ -628,9 +628,16 @@ fn check_model_file(path: &std::path::Path) -> i32 {
         Ok((name, c)) => {
             let p = &c.program;
             println!(
-                "{name}: ok (model `{}`: {} fields, {} arrays, {} parameters, {} switches, {} updates)",
+                "{name}: ok (model `{}`: {} fields, {} inputs, {} arrays, {} parameters, {} switches, {} updates)",
                 c.module.name,
-                p.fields.len(),
+                p.fields
+                    .iter()
+                    .filter(|f| f.role != stagger_dsl::module::Role::Input)
+                    .count(),
+                p.fields
+                    .iter()
+                    .filter(|f| f.role == stagger_dsl::module::Role::Input)
+                    .count(),
                 p.slots.len(),
                 p.params.len(),
                 p.switches.len(),

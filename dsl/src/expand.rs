@@ -1579,6 +1579,18 @@ impl<'a> Expander<'a> {
             });
         }
         let traction = u.traction.as_ref().and_then(|name| self.traction_let(name));
+        if let (Some(k), Some(name)) = (traction, &u.traction)
+            && !self.reads_let(&rate.comps, k)
+        {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                name.span,
+                format!("this update does not read `{}`", name.name),
+            )
+            .label("not in the update's right-hand side")
+            .help("`traction s` zeroes the stress `s` the update differences beyond free sides: name the `let` inside `div(...)`");
+            self.error(d);
+        }
         self.module.updates.push(UpdateDef {
             field: field_index,
             integrator,
@@ -1659,6 +1671,31 @@ impl Expander<'_> {
 
     /// Whether an expression reads a field or takes a difference, looking through
     /// `let` definitions and function applications.
+    /// Whether any of `ids` reads a component of `let` number `k`, directly or
+    /// through other `let`s.
+    fn reads_let(&self, ids: &[SymId], k: usize) -> bool {
+        let arena = &self.module.arena;
+        let lets = &self.module.let_comps;
+        let wanted = &self.module.lets[k].comps;
+        let mut stack = ids.to_vec();
+        let mut seen = std::collections::HashSet::new();
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            match arena.node(n) {
+                crate::expr::Node::Leaf(SymLeaf::Let(c)) => {
+                    if wanted.contains(c) {
+                        return true;
+                    }
+                    stack.push(lets[*c as usize].value);
+                }
+                other => stack.extend(other.children()),
+            }
+        }
+        false
+    }
+
     fn depends_on_space(&self, id: SymId) -> bool {
         let arena = &self.module.arena;
         let lets = &self.module.let_comps;

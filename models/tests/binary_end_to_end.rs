@@ -157,6 +157,53 @@ fn a_scan_runs_each_value_with_the_scene_edits() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A suite's `sets` edit every case as `reproduce --set` does, and the command
+/// line's `--set` come after them.
+#[test]
+fn a_suite_applies_its_sets_and_the_command_line_wins() {
+    let dir = tmp("e2e-suite-sets");
+    short_scene(&dir);
+    let suite = dir.join("short.suite.toml");
+    std::fs::write(
+        &suite,
+        "title = \"short\"\nsets = [\"time.t_end=1\", \"output.snapshots=[1]\", \"D=1.5\", \"Ec=1.1\"]\n[[case]]\nscene = \"short.toml\"\nlabel = \"short\"\nspeed = 0.5\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = stagger(&[
+        "reproduce",
+        suite.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "D=2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out.join("short"));
+    assert_eq!(
+        s["t_end"].as_f64(),
+        Some(1.0),
+        "the suite's scene edit did not apply"
+    );
+    let param = |name: &str| {
+        s["params"]
+            .as_array()
+            .and_then(|ps| ps.iter().find(|p| p[0] == name))
+            .and_then(|p| p[1].as_f64())
+    };
+    assert_eq!(
+        param("Ec"),
+        Some(1.1),
+        "the suite's parameter did not apply"
+    );
+    assert_eq!(
+        param("D"),
+        Some(2.0),
+        "the command line's --set did not win"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `stagger check` on the chapter-3 scene with one edit: it must fail, and its
 /// message must contain every one of `needles`.
 fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {

@@ -221,17 +221,19 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: {e}");
                 return 2;
             }
-            // Scene keys (`switches.shear_as_printed=true`) edit every case's scene,
-            // as `run --set` does; the others set parameters.
-            let Some((edits, sets)) = split_sets(set) else {
-                return 2;
-            };
             let s = match crate::suite::Suite::load(&suite) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
                     return 1;
                 }
+            };
+            // Scene keys (`switches.shear_as_printed=true`) edit every case's scene,
+            // as `run --set` does; the others set parameters. The suite's own
+            // `sets` come first, so the command line's win.
+            let Some((edits, sets)) = split_sets(s.sets.iter().cloned().chain(set).collect())
+            else {
+                return 2;
             };
             let out = out.unwrap_or_else(|| default_out(&suite));
             let base = suite.parent().unwrap_or(std::path::Path::new("."));

@@ -11,6 +11,10 @@
 //! shape = "straight"                 # reported shape: straight or branched
 //! ```
 //!
+//! `sets = ["switches.damping=true", "initial.f=0.05"]` at the top applies to every
+//! case what `reproduce --set` would (a reading of the source as a suite of its own;
+//! the command line's `--set` come after and win).
+//!
 //! The measured shape, judged while the tip is more than 50 cells from the far edge
 //! (closer, the edge bends it): `straight` if the tip stays within 2 cells of its
 //! starting row and no branch is seen; `branched` if two or more branches trail the
@@ -36,6 +40,9 @@ pub struct Suite {
     /// regime, onset, wavelength and amplitude, see [`crate::path`]).
     #[serde(default = "default_measure")]
     pub measure: String,
+    /// `--set` edits applied to every case before the command line's.
+    #[serde(default)]
+    pub sets: Vec<String>,
     /// The `[[case]]` entries, in the order they run.
     #[serde(rename = "case")]
     pub cases: Vec<Case>,

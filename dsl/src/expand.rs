@@ -1671,12 +1671,24 @@ impl Expander<'_> {
 
     /// Whether an expression reads a field or takes a difference, looking through
     /// `let` definitions and function applications.
+    fn depends_on_space(&self, id: SymId) -> bool {
+        self.any_leaf(&[id], |l| {
+            matches!(l, SymLeaf::Slot(_) | SymLeaf::Spatial(..))
+        })
+    }
+
     /// Whether any of `ids` reads a component of `let` number `k`, directly or
     /// through other `let`s.
     fn reads_let(&self, ids: &[SymId], k: usize) -> bool {
+        let wanted = &self.module.lets[k].comps;
+        self.any_leaf(ids, |l| matches!(l, SymLeaf::Let(c) if wanted.contains(c)))
+    }
+
+    /// Whether a leaf for which `hit` holds is reachable from `ids`, looking
+    /// through `let` definitions (a `let` leaf is tested, then its value walked).
+    fn any_leaf(&self, ids: &[SymId], hit: impl Fn(&SymLeaf) -> bool) -> bool {
         let arena = &self.module.arena;
         let lets = &self.module.let_comps;
-        let wanted = &self.module.lets[k].comps;
         let mut stack = ids.to_vec();
         let mut seen = std::collections::HashSet::new();
         while let Some(n) = stack.pop() {
@@ -1684,29 +1696,7 @@ impl Expander<'_> {
                 continue;
             }
             match arena.node(n) {
-                crate::expr::Node::Leaf(SymLeaf::Let(c)) => {
-                    if wanted.contains(c) {
-                        return true;
-                    }
-                    stack.push(lets[*c as usize].value);
-                }
-                other => stack.extend(other.children()),
-            }
-        }
-        false
-    }
-
-    fn depends_on_space(&self, id: SymId) -> bool {
-        let arena = &self.module.arena;
-        let lets = &self.module.let_comps;
-        let mut stack = vec![id];
-        let mut seen = std::collections::HashSet::new();
-        while let Some(n) = stack.pop() {
-            if !seen.insert(n) {
-                continue;
-            }
-            match arena.node(n) {
-                crate::expr::Node::Leaf(SymLeaf::Slot(_) | SymLeaf::Spatial(..)) => return true,
+                crate::expr::Node::Leaf(l) if hit(l) => return true,
                 crate::expr::Node::Leaf(SymLeaf::Let(c)) => stack.push(lets[*c as usize].value),
                 other => stack.extend(other.children()),
             }

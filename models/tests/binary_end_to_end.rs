@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{run_ok, stagger, summary, tmp};
+use common::{param, run_ok, stagger, summary, tmp};
 use std::path::PathBuf;
 
 fn short_scene(dir: &std::path::Path) -> PathBuf {
@@ -145,14 +145,8 @@ fn a_scan_runs_each_value_with_the_scene_edits() {
             Some(2.0),
             "the scene edit did not reach D = {d}"
         );
-        let param = |name: &str| {
-            s["params"]
-                .as_array()
-                .and_then(|ps| ps.iter().find(|p| p[0] == name))
-                .and_then(|p| p[1].as_f64())
-        };
-        assert_eq!(param("D"), Some(d.parse().unwrap()));
-        assert_eq!(param("Ec"), Some(1.1));
+        assert_eq!(param(&s, "D"), Some(d.parse().unwrap()));
+        assert_eq!(param(&s, "Ec"), Some(1.1));
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -185,19 +179,13 @@ fn a_suite_applies_its_sets_and_the_command_line_wins() {
         Some(1.0),
         "the suite's scene edit did not apply"
     );
-    let param = |name: &str| {
-        s["params"]
-            .as_array()
-            .and_then(|ps| ps.iter().find(|p| p[0] == name))
-            .and_then(|p| p[1].as_f64())
-    };
     assert_eq!(
-        param("Ec"),
+        param(&s, "Ec"),
         Some(1.1),
         "the suite's parameter did not apply"
     );
     assert_eq!(
-        param("D"),
+        param(&s, "D"),
         Some(2.0),
         "the command line's --set did not win"
     );

@@ -629,17 +629,15 @@ fn check_model_file(path: &std::path::Path) -> i32 {
     match compile_model_file(path, stagger_dsl::schedule::Strategy::Fused) {
         Ok((name, c)) => {
             let p = &c.program;
+            let inputs = p
+                .fields
+                .iter()
+                .filter(|f| f.role == stagger_dsl::module::Role::Input)
+                .count();
             println!(
-                "{name}: ok (model `{}`: {} fields, {} inputs, {} arrays, {} parameters, {} switches, {} updates)",
+                "{name}: ok (model `{}`: {} fields, {inputs} inputs, {} arrays, {} parameters, {} switches, {} updates)",
                 c.module.name,
-                p.fields
-                    .iter()
-                    .filter(|f| f.role != stagger_dsl::module::Role::Input)
-                    .count(),
-                p.fields
-                    .iter()
-                    .filter(|f| f.role == stagger_dsl::module::Role::Input)
-                    .count(),
+                p.fields.len() - inputs,
                 p.slots.len(),
                 p.params.len(),
                 p.switches.len(),

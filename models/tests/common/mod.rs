@@ -54,3 +54,12 @@ pub fn run_ok(scene: &Path, out: &Path, extra: &[&str]) {
 pub fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
+
+/// A parameter's value as a run's `summary.json` records it (`params` is a list
+/// of `[name, value]` pairs).
+pub fn param(summary: &serde_json::Value, name: &str) -> Option<f64> {
+    summary["params"]
+        .as_array()
+        .and_then(|ps| ps.iter().find(|p| p[0] == name))
+        .and_then(|p| p[1].as_f64())
+}

@@ -1685,23 +1685,9 @@ impl Expander<'_> {
     }
 
     /// Whether a leaf for which `hit` holds is reachable from `ids`, looking
-    /// through `let` definitions (a `let` leaf is tested, then its value walked).
+    /// through `let` definitions ([`Module::any_leaf`]).
     fn any_leaf(&self, ids: &[SymId], hit: impl Fn(&SymLeaf) -> bool) -> bool {
-        let arena = &self.module.arena;
-        let lets = &self.module.let_comps;
-        let mut stack = ids.to_vec();
-        let mut seen = std::collections::HashSet::new();
-        while let Some(n) = stack.pop() {
-            if !seen.insert(n) {
-                continue;
-            }
-            match arena.node(n) {
-                crate::expr::Node::Leaf(l) if hit(l) => return true,
-                crate::expr::Node::Leaf(SymLeaf::Let(c)) => stack.push(lets[*c as usize].value),
-                other => stack.extend(other.children()),
-            }
-        }
-        false
+        self.module.any_leaf(ids, hit)
     }
 }
 

@@ -234,6 +234,26 @@ impl Module {
         self.let_comps.iter().map(|c| c.value).collect()
     }
 
+    /// Whether a leaf for which `hit` holds is reachable from `ids`, looking
+    /// through `let` definitions (a `let` leaf is tested, then its value walked).
+    pub fn any_leaf(&self, ids: &[SymId], hit: impl Fn(&SymLeaf) -> bool) -> bool {
+        let mut stack = ids.to_vec();
+        let mut seen = std::collections::HashSet::new();
+        while let Some(n) = stack.pop() {
+            if !seen.insert(n) {
+                continue;
+            }
+            match self.arena.node(n) {
+                crate::expr::Node::Leaf(l) if hit(l) => return true,
+                crate::expr::Node::Leaf(SymLeaf::Let(c)) => {
+                    stack.push(self.let_comps[*c as usize].value)
+                }
+                other => stack.extend(other.children()),
+            }
+        }
+        false
+    }
+
     /// Prints a symbolic expression with the model's names.
     pub fn display(&self, id: SymId) -> String {
         self.arena.display(id, self)

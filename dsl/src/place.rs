@@ -331,11 +331,25 @@ impl<'m> Placer<'m> {
         let (name, span, is_energy, value) =
             (comp.name.clone(), decl.span, decl.is_energy, comp.value);
         let let_index = comp.let_index;
+        // A stress is zero beyond its field's free sides, and so is an energy of
+        // that field (one that reads it): no material is there to store it. (The
+        // cells outside a free high side otherwise see the strain of the
+        // extrapolated halo, which nothing bounds, and a phase field driven by the
+        // energy breaks there.)
         let traction_of = self
             .m
             .updates
             .iter()
             .find(|u| u.traction == Some(let_index))
+            .or_else(|| {
+                self.m.updates.iter().find(|u| {
+                    is_energy
+                        && u.traction.is_some()
+                        && self.m.any_leaf(&[value], |l| {
+                            matches!(l, SymLeaf::Slot(s) if self.m.slots[*s as usize].field == u.field)
+                        })
+                })
+            })
             .map(|u| u.field);
         let placed = self.place(value, loc, 0, 0)?;
         let inter = Intermediate {

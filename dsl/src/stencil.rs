@@ -70,8 +70,8 @@ pub struct Intermediate {
     pub origin: Origin,
     /// Declared with `energy`.
     pub is_energy: bool,
-    /// A component of the stress (`traction` clause) of this field: the kernel
-    /// zeroes it beyond the field's free sides.
+    /// A component of the stress (`traction` clause) of this field, or an energy
+    /// that reads the field: the kernel zeroes it beyond the field's free sides.
     pub traction_of: Option<usize>,
 }
 

@@ -5,7 +5,8 @@
 //! point beyond the material before the divergence reads it, so the boundary points
 //! feel the stress of the material on one side only: the finite-volume form of
 //! `sigma . n = 0`, and the same treatment the phase field gives a crack (broken
-//! cells carry no stress).
+//! cells carry no stress). An `energy` that reads the field is zeroed there too:
+//! no material is there to store it.
 //!
 //! The material spans positions `0 ..= n - 1` along each axis (grid units, vertex
 //! line `0` to vertex line `n - 1`): on the low side the free surface is the vertex

@@ -81,3 +81,60 @@ fn the_same_plate_with_held_sides_stays_compressed() {
         "held plate: largest stress {worst}, expected K theta = {k_theta}"
     );
 }
+
+/// Beyond a free side there is no material, so no stored energy: the cells outside
+/// see the strain of the extrapolated halo, which nothing bounds, and a phase field
+/// driven by that energy broke there (the chapter-4 strip's right edge at high
+/// loads). A plate strained to `E_el = 6` (above `Ec = 1`) with its four sides free:
+/// the energy is 6 on the material's cells and 0 on the cells beyond the high
+/// sides, and a phase field of 0.6 there (no diffusion, `D = 0`) heals instead of
+/// breaking, while the same value inside breaks.
+#[test]
+fn beyond_free_sides_the_phase_field_sees_no_energy() {
+    let grid = Grid::new(12, 10, 0.2, 0.2);
+    let mut m = fracture::build::<f64>(grid, &[false, false, false]);
+    let info = m.info();
+    m.set_param(info.param_index("D").unwrap(), 0.0);
+    // u.x = 2 x: eps.xx = 2, E_el = K/2 (2)^2 + mu (2)^2 / 2 = 4 + 2 = 6.
+    let mut rules = vec![[Rule::Copy; 4]; info.slots.len()];
+    for name in ["u.x", "u.y", "v.x", "v.y"] {
+        rules[info.slot_index(name).unwrap()] = [Rule::Free; 4];
+    }
+    {
+        let ux = m.field_mut("u.x").unwrap();
+        for j in -1..grid.ny as isize + 1 {
+            for i in -1..grid.nx as isize + 1 {
+                ux.set(i, j, 2.0 * 0.2 * i as f64);
+            }
+        }
+    }
+    m.field_mut("phi").unwrap().array_mut().fill(1.0);
+    let (outside, inside) = ((grid.nx as isize - 1, 4), (5, 4));
+    for (i, j) in [outside, inside] {
+        m.field_mut("phi").unwrap().set(i, j, 0.6);
+    }
+    let mut bcs = Boundaries::new(rules);
+    bcs.capture(&*m);
+    m.set_free_sides(0, FreeSides([true; 4]));
+    bcs.apply(&mut *m);
+    let k = info.derived.iter().position(|d| d.name == "E_el").unwrap();
+    let e = m.derived(k, 0.0);
+    // Exact: the strain is a difference of equal steps, 6 is representable.
+    assert!((e[[4, 5]] - 6.0).abs() < 1e-9, "E_el inside {}", e[[4, 5]]);
+    for (i, j) in [
+        (grid.nx - 1, 4),
+        (5, grid.ny - 1),
+        (grid.nx - 1, grid.ny - 1),
+    ] {
+        assert_eq!(e[[j, i]], 0.0, "E_el beyond a free side at cell ({i}, {j})");
+    }
+    for n in 0..50 {
+        bcs.apply(&mut *m);
+        m.step(n as f64 * 0.002, 0.002);
+    }
+    let phi = m.field("phi").unwrap();
+    let (o, i) = (phi.get(outside.0, outside.1), phi.get(inside.0, inside.1));
+    // 50 steps of 0.002 at a rate of about +0.9 (outside) and -4.3 (inside).
+    assert!(o > 0.6, "phi beyond the free side went from 0.6 to {o}");
+    assert!(i < 0.6, "phi inside went from 0.6 to {i}");
+}

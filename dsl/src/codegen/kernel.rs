@@ -427,8 +427,13 @@ pub fn traction_masks(
             let field = inter.traction_of?;
             let ring = &names.rings[m as usize];
             let loc = super::location(inter.location);
+            let what = if inter.is_energy {
+                "an energy"
+            } else {
+                "the stress"
+            };
             let doc = format!(
-                " `{}` is the stress of `{}`: zero beyond its free sides",
+                " `{}` is {what} of `{}`: zero beyond its free sides",
                 inter.name, prog.fields[field].name
             );
             Some(quote! {

@@ -56,13 +56,17 @@ impl FreeSides {
             row.fill(T::zero());
             return;
         }
-        if !(left || right) {
-            return;
+        // The points beyond are the ends of the row: [0, halo) on the left, and on
+        // the right from the first point past vertex line nx - 1 (column nx for a
+        // point on a vertex line, nx - 1 for one half a cell further). A loop testing
+        // every point cost the chapter-4 step about 4% per stress component.
+        let len = row.len();
+        if left {
+            row[..halo.min(len)].fill(T::zero());
         }
-        for (a, v) in row.iter_mut().enumerate() {
-            if Self::beyond(a as isize - halo as isize, nx, ox != 0.0, left, right) {
-                *v = T::zero();
-            }
+        if right {
+            let first = halo + nx - usize::from(ox != 0.0);
+            row[first.min(len)..].fill(T::zero());
         }
     }
 }
@@ -70,6 +74,33 @@ impl FreeSides {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_ends_zeroed_are_the_points_beyond() {
+        for half in [false, true] {
+            let loc = if half {
+                Location::Cell
+            } else {
+                Location::Vertex
+            };
+            for (left, right) in [(true, false), (false, true), (true, true), (false, false)] {
+                for (nx, halo) in [(5, 1), (6, 2), (1, 1), (3, 0)] {
+                    let sides = FreeSides([left, right, false, false]);
+                    let mut row = vec![1.0f64; nx + 2 * halo];
+                    sides.zero_beyond(&mut row, 0, loc, halo, nx, 4);
+                    for (a, &v) in row.iter().enumerate() {
+                        let beyond =
+                            FreeSides::beyond(a as isize - halo as isize, nx, half, left, right);
+                        assert_eq!(
+                            v == 0.0,
+                            beyond,
+                            "half {half} sides {left}/{right} nx {nx} halo {halo} point {a}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn cells_beyond_both_free_surfaces_are_zeroed_and_the_material_kept() {

@@ -1672,7 +1672,7 @@ impl Expander<'_> {
     /// Whether an expression reads a field or takes a difference, looking through
     /// `let` definitions and function applications.
     fn depends_on_space(&self, id: SymId) -> bool {
-        self.any_leaf(&[id], |l| {
+        self.module.any_leaf(&[id], |l| {
             matches!(l, SymLeaf::Slot(_) | SymLeaf::Spatial(..))
         })
     }
@@ -1681,13 +1681,8 @@ impl Expander<'_> {
     /// through other `let`s.
     fn reads_let(&self, ids: &[SymId], k: usize) -> bool {
         let wanted = &self.module.lets[k].comps;
-        self.any_leaf(ids, |l| matches!(l, SymLeaf::Let(c) if wanted.contains(c)))
-    }
-
-    /// Whether a leaf for which `hit` holds is reachable from `ids`, looking
-    /// through `let` definitions ([`Module::any_leaf`]).
-    fn any_leaf(&self, ids: &[SymId], hit: impl Fn(&SymLeaf) -> bool) -> bool {
-        self.module.any_leaf(ids, hit)
+        self.module
+            .any_leaf(ids, |l| matches!(l, SymLeaf::Let(c) if wanted.contains(c)))
     }
 }
 

@@ -342,9 +342,11 @@ impl<'m> Placer<'m> {
             .iter()
             .find(|u| u.traction == Some(let_index))
             .or_else(|| {
+                if !is_energy {
+                    return None;
+                }
                 self.m.updates.iter().find(|u| {
-                    is_energy
-                        && u.traction.is_some()
+                    u.traction.is_some()
                         && self.m.any_leaf(&[value], |l| {
                             matches!(l, SymLeaf::Slot(s) if self.m.slots[*s as usize].field == u.field)
                         })

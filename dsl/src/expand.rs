@@ -515,6 +515,16 @@ impl<'a> Expander<'a> {
                 self.error(d);
             }
         }
+        if !self.module.fields.iter().any(|f| f.role != Role::Input) {
+            let d = Diagnostic::new(
+                ErrorKind::Role,
+                model.name.span,
+                format!("model `{}` evolves no field", model.name.name),
+            )
+            .label("a model with nothing to step")
+            .help("declare a `field` and give it an `update`");
+            self.error(d);
+        }
     }
 
     /// Evaluates an expression that must be a number at compile time.

@@ -213,8 +213,12 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
         tokens.dedup();
         if !tokens.is_empty() {
             let (s, t) = one(a.max_position);
-            return Diagnostic::new(ErrorKind::Syntax, Span::new(s, t), "syntax error")
+            let d = Diagnostic::new(ErrorKind::Syntax, Span::new(s, t), "syntax error")
                 .label(format!("expected {}", join_or(&tokens)));
+            return match statement_without_keyword(text, s) {
+                Some(help) => d.help(help),
+                None => d,
+            };
         }
     }
     let expected = match &e.variant {
@@ -242,13 +246,70 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
         )),
         Some('"') => d.help("a doc string opens and closes with `\"` on the same line"),
         Some('^') => d.help("a power of a power: write `(a^b)^c` or `a^(b^c)`"),
-        _ => d,
+        _ => match statement_without_keyword(text, start) {
+            Some(help) => d.help(help),
+            None => d,
+        },
     };
     // The `(` open where parsing stopped, if no `)` later closes it.
     match unclosed_paren(&text[..start.min(text.len())]).filter(|&p| !closed_later(text, p)) {
         Some(p) => d.note(Span::new(p, p + 1), "this `(` is not closed"),
         None => d,
     }
+}
+
+/// The help for a line that begins with a name where a statement was expected
+/// (`phi' = lap9(phi)` with `update` forgotten): every statement starts with its
+/// keyword, and the text after the name says which one was meant. The error may
+/// stand at the name or just after it, since a name after a finished expression
+/// first reads as a factor of it (`param a = 1` then `b = 2 a`).
+fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
+    let start = start.min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |k| k + 1);
+    let line = &text[line_start..];
+    let indent = line.len() - line.trim_start_matches([' ', '\t']).len();
+    let rest = &line[indent..];
+    let len = rest
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    let name = &rest[..len];
+    let primes = rest[len..].len() - rest[len..].trim_start_matches('\'').len();
+    let spaces =
+        rest[len + primes..].len() - rest[len + primes..].trim_start_matches([' ', '\t']).len();
+    let error_at = start - line_start;
+    if name.is_empty()
+        || name.starts_with(|c: char| c.is_ascii_digit())
+        || !(indent..=indent + len + primes + spaces).contains(&error_at)
+    {
+        return None;
+    }
+    let before = text[..line_start]
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .all(|l| l.is_empty() || l == "\u{FEFF}");
+    if before {
+        return Some("a model file begins with `model NAME \"doc\"`".to_string());
+    }
+    // A line that continues an expression (the line before ends with an operator,
+    // `(` or `,`) does not begin a statement.
+    let continues = text[..line_start]
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").trim_end())
+        .rfind(|l| !l.trim().is_empty())
+        .is_some_and(|l| l.ends_with(['+', '-', '*', '/', '^', '(', ',', '=']));
+    if continues {
+        return None;
+    }
+    let after = rest[len..].trim_start_matches([' ', '\t']);
+    let keywords = "every statement starts with a keyword: `param`, `const`, `switch`, `field`, `input`, `let`, `energy`, `fn` or `update`";
+    Some(if primes > 0 {
+        let equation = rest.split('\n').next().unwrap_or("").trim_end();
+        format!("{keywords}; an equation of motion is `update {equation}`")
+    } else if after.starts_with('=') {
+        format!("{keywords}; a derived value is `let {name} = ...`")
+    } else {
+        keywords.to_string()
+    })
 }
 
 /// Whether the `(` at `open` is matched by a `)` somewhere after it.
@@ -905,6 +966,42 @@ mod tests {
         let e = parse(text).unwrap_err();
         let file = crate::span::SourceFile::new("m.pf", text);
         assert!(e.render(&file).contains("m.pf:2:7"), "{}", e.render(&file));
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped_and_positions_stay_right() {
+        let text = "\u{FEFF}model m\nfield phi: scalar @ cell, order 1\nupdate phi' = lap5(phi)\n";
+        assert_eq!(parse(text).unwrap().name.name, "m");
+        let bad = "\u{FEFF}model m\nparam a 1\n";
+        let e = parse(bad).unwrap_err();
+        let file = crate::span::SourceFile::new("m.pf", bad);
+        assert!(e.render(&file).contains("m.pf:2:9"), "{}", e.render(&file));
+    }
+
+    #[test]
+    fn a_statement_without_its_keyword_is_named() {
+        let e =
+            parse("model m\nfield phi: scalar @ cell, order 1\nphi' = lap5(phi)\n").unwrap_err();
+        let help = e.help.clone().unwrap_or_default();
+        assert!(help.contains("`update phi' = lap5(phi)`"), "{help}");
+        let e = parse("model m\nparam a = 1\nb = 2 a\n").unwrap_err();
+        assert!(
+            e.help.as_deref().unwrap_or("").contains("`let b = ...`"),
+            "{:?}",
+            e.help
+        );
+        // A line that continues an expression is not a statement.
+        let e = parse("model m\nlet e = 1 +\n  g' (phi)\n").unwrap_err();
+        assert_eq!(e.help, None);
+        let e = parse("# a comment\nmodle m\n").unwrap_err();
+        assert!(
+            e.help
+                .as_deref()
+                .unwrap_or("")
+                .contains("begins with `model"),
+            "{:?}",
+            e.help
+        );
     }
 
     #[test]

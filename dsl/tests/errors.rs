@@ -112,6 +112,11 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model("update u'' = div(eps)\n"),
         ),
         (
+            "no_field",
+            ErrorKind::Role,
+            "model m\nparam a = 1\ninput dT: scalar @ cell\n".to_string(),
+        ),
+        (
             "wrong_order",
             ErrorKind::Role,
             model("update u' = div(eps)\nupdate phi' = lap9(phi)\n"),
@@ -144,6 +149,12 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model(&format!(
                 "{UPDATES}energy E = abs(phi)\nlet s = d(E)/d(phi)\n"
             )),
+        ),
+        (
+            // `update` forgotten: the help names the statement meant.
+            "syntax_missing_keyword",
+            ErrorKind::Syntax,
+            model("update u'' = div(eps)\nphi' = lap9(phi)\n"),
         ),
         (
             "syntax_non_ascii",

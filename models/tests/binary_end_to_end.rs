@@ -422,3 +422,40 @@ fn check_applies_set_values() {
     let o = stagger(&["check", scene, "--set", "no_such_name=1"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `check --set time.dt=...` checks the edited scene (dt past the elastic limit is
+/// refused) and writes nothing into the working folder: it used to leave
+/// `out/<scene>.edited.toml` behind.
+#[test]
+fn check_with_a_scene_edit_leaves_no_file() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ch3_eta20.toml");
+    let dir = std::env::temp_dir().join(format!("stagger-check-cwd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |dt: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_stagger"))
+            .args(["check", scene, "--set", &format!("time.dt={dt}")])
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let o = run("0.5");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = run("0.001");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert!(left.is_empty(), "check left {left:?} in its working folder");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -356,10 +356,20 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let Some((edits, sets)) = split_sets(set) else {
                 return 2;
             };
-            match scene_with_edits(&scene, &edits, None) {
+            // A check keeps nothing: a scene edited by `--set time.dt=...` is
+            // written to a folder of its own in the system's temporary folder,
+            // removed after.
+            let scratch = (!edits.is_empty()).then(|| {
+                std::env::temp_dir().join(format!("stagger-check-{}", std::process::id()))
+            });
+            let code = match scene_with_edits(&scene, &edits, scratch.as_deref()) {
                 Ok(scene) => check_scene(models, &scene, &sets),
                 Err(code) => code,
+            };
+            if let Some(dir) = scratch {
+                let _ = std::fs::remove_dir_all(dir);
             }
+            code
         }
         Command::Inspect {
             model,

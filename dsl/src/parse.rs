@@ -258,6 +258,35 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
     }
 }
 
+/// The reserved words of `grammar.pest` (its `keyword` rule).
+const KEYWORDS: [&str; 25] = [
+    "model",
+    "grid",
+    "spacing",
+    "param",
+    "const",
+    "switch",
+    "field",
+    "input",
+    "let",
+    "energy",
+    "fn",
+    "update",
+    "order",
+    "velocity",
+    "by",
+    "clamp",
+    "irreversible",
+    "below",
+    "hold",
+    "until",
+    "traction",
+    "if",
+    "then",
+    "else",
+    "not",
+];
+
 /// The help for a line that begins with a name where a statement was expected
 /// (`phi' = lap9(phi)` with `update` forgotten): every statement starts with its
 /// keyword, and the text after the name says which one was meant. The error may
@@ -277,18 +306,20 @@ fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
     let spaces =
         rest[len + primes..].len() - rest[len + primes..].trim_start_matches([' ', '\t']).len();
     let error_at = start - line_start;
-    if name.is_empty()
-        || name.starts_with(|c: char| c.is_ascii_digit())
-        || !(indent..=indent + len + primes + spaces).contains(&error_at)
-    {
-        return None;
-    }
-    let before = text[..line_start]
+    let first_line = text[..line_start]
         .lines()
         .map(|l| l.split('#').next().unwrap_or("").trim())
         .all(|l| l.is_empty() || l == "\u{FEFF}");
-    if before {
+    if first_line && error_at == indent && name != "model" {
         return Some("a model file begins with `model NAME \"doc\"`".to_string());
+    }
+    if name.is_empty()
+        || name.starts_with(|c: char| c.is_ascii_digit())
+        || KEYWORDS.contains(&name)
+        || !(indent..=indent + len + primes + spaces).contains(&error_at)
+        || unclosed_paren(&text[..start]).is_some()
+    {
+        return None;
     }
     // A line that continues an expression (the line before ends with an operator,
     // `(` or `,`) does not begin a statement.
@@ -979,6 +1010,18 @@ mod tests {
     }
 
     #[test]
+    fn the_keyword_list_is_the_grammars() {
+        let grammar = include_str!("grammar.pest");
+        let rule = &grammar[grammar.find("keyword    = @{").unwrap()..];
+        let rule = &rule[..rule.find('}').unwrap()];
+        let mut words: Vec<&str> = rule.split('"').skip(1).step_by(2).collect();
+        words.sort_unstable();
+        let mut ours = KEYWORDS.to_vec();
+        ours.sort_unstable();
+        assert_eq!(words, ours);
+    }
+
+    #[test]
     fn a_statement_without_its_keyword_is_named() {
         let e =
             parse("model m\nfield phi: scalar @ cell, order 1\nphi' = lap5(phi)\n").unwrap_err();
@@ -992,6 +1035,17 @@ mod tests {
         );
         // A line that continues an expression is not a statement.
         let e = parse("model m\nlet e = 1 +\n  g' (phi)\n").unwrap_err();
+        assert_eq!(e.help, None);
+        let e = parse("grid spacing dx, dy\n").unwrap_err();
+        assert!(
+            e.help
+                .as_deref()
+                .unwrap_or("")
+                .contains("begins with `model"),
+            "{:?}",
+            e.help
+        );
+        let e = parse("model m\nfield phi: scalar @ cell, order 1\n  clamp 0, 1\n").unwrap_err();
         assert_eq!(e.help, None);
         let e = parse("# a comment\nmodle m\n").unwrap_err();
         assert!(

@@ -1403,6 +1403,26 @@ impl<'a> Expander<'a> {
             }
             comps.push(d);
         }
+        // A derivative that is zero in every component is a mistake: the
+        // expression does not involve the variable (a stress `d(E)/d(eps)` of an
+        // energy written in other strains would silently be no stress at all).
+        if comps.iter().all(|&c| self.module.arena.is_num(c, 0.0)) {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                span,
+                format!(
+                    "this derivative is zero: the expression does not depend on `{}`",
+                    wrt.name
+                ),
+            )
+            .label(format!("d(..)/d({}) of an expression without `{}`", wrt.name, wrt.name))
+            .help(format!(
+                "write the expression in terms of `{}`, or differentiate with respect to what it is written in",
+                wrt.name
+            ));
+            self.error(d);
+            return Err(());
+        }
         Ok(Value { rank, comps })
     }
 

@@ -162,6 +162,14 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
             model(&format!("{UPDATES}let e = phi − 1\n")),
         ),
         (
+            // The energy is written in `eps`, not in `phi`: no stress would come of it.
+            "derivative_independent",
+            ErrorKind::Invalid,
+            model(&format!(
+                "{UPDATES}energy E = mu eps.xx^2\nlet s = d(E)/d(phi)\n"
+            )),
+        ),
+        (
             "derivative_not_pointwise",
             ErrorKind::Invalid,
             model(&format!(

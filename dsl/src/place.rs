@@ -61,7 +61,7 @@ pub fn place(module: &Module) -> Result<Program, Vec<Diagnostic>> {
             arena: StArena::new(),
             intermediates: Vec::new(),
             updates: Vec::new(),
-            needs_square_cells: false,
+            square_cell_nodes: Vec::new(),
         },
         inter_index: HashMap::new(),
         natural: HashMap::new(),
@@ -512,7 +512,6 @@ impl<'m> Placer<'m> {
                     let y = self.divide(y, dy2);
                     Ok(self.prog.arena.add(x, y))
                 } else {
-                    self.prog.needs_square_cells = true;
                     let (sw, se, nw, ne) = (
                         at(self, -1, -1)?,
                         at(self, 1, -1)?,
@@ -533,6 +532,10 @@ impl<'m> Placer<'m> {
                     let dx = arena.spacing(0);
                     let dx2 = arena.mul(dx, dx);
                     let denom = arena.mul(six, dx2);
+                    // The numerator marks this Laplacian: the arena's nodes are
+                    // binary and kept as children, so whatever reads the
+                    // Laplacian reaches this node (`Program::needs_square_cells`).
+                    self.prog.square_cell_nodes.push(total);
                     Ok(self.divide(total, denom))
                 }
             }

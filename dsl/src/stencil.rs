@@ -155,8 +155,10 @@ pub struct Program {
     pub intermediates: Vec<Intermediate>,
     /// One update per evolved field, in the module's order.
     pub updates: Vec<Update>,
-    /// Whether a nine-point Laplacian is used (it assumes square cells).
-    pub needs_square_cells: bool,
+    /// Every nine-point Laplacian placed (each assumes square cells): the step
+    /// needs `dx == dy` for the switches under which one of them is reached
+    /// ([`Program::needs_square_cells`]).
+    pub square_cell_nodes: Vec<StId>,
 }
 
 /// Per-slot, per-axis extent of the reads, as `(min, max)` offsets.
@@ -263,9 +265,50 @@ impl Program {
         self.live(switches).1
     }
 
+    /// Whether the step, or a located `let` it can write as an output, reaches a
+    /// nine-point Laplacian when the switches take these values.
+    pub fn needs_square_cells(&self, switches: &[bool]) -> bool {
+        let mut roots: Vec<StId> = self
+            .intermediates
+            .iter()
+            .filter(|i| matches!(i.origin, Origin::Let(_)))
+            .map(|i| i.value)
+            .collect();
+        let (_, _, mut seen) = self.reach(switches);
+        for r in roots.drain(..) {
+            seen.extend(self.reached_from(r, switches));
+        }
+        self.square_cell_nodes.iter().any(|n| seen.contains(n))
+    }
+
+    /// The nodes reached from `root`, with the switches deciding every `if`.
+    fn reached_from(&self, root: StId, switches: &[bool]) -> std::collections::HashSet<StId> {
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![root];
+        while let Some(id) = stack.pop() {
+            if !seen.insert(id) {
+                continue;
+            }
+            match self.arena.node(id) {
+                Node::Select(c, a, b) => stack.push(if c.holds(switches) { *a } else { *b }),
+                Node::Leaf(Access::Inter { id: k, .. }) => {
+                    stack.push(self.intermediates[*k as usize].value)
+                }
+                other => stack.extend(other.children()),
+            }
+        }
+        seen
+    }
+
     /// The slots and the intermediates the step reaches with these switches (every
     /// `if` decided by them).
     fn live(&self, switches: &[bool]) -> (Vec<bool>, Vec<bool>) {
+        let (used, inters, _) = self.reach(switches);
+        (used, inters)
+    }
+
+    /// [`Program::live`], with every node reached.
+    fn reach(&self, switches: &[bool]) -> (Vec<bool>, Vec<bool>, std::collections::HashSet<StId>) {
         let mut used = vec![false; self.slots.len()];
         let mut inters = vec![false; self.intermediates.len()];
         let mut seen = std::collections::HashSet::new();
@@ -295,7 +338,7 @@ impl Program {
                 other => stack.extend(other.children()),
             }
         }
-        (used, inters)
+        (used, inters, seen)
     }
 
     /// Field reads of `root` through intermediates, with the switches deciding

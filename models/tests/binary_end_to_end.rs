@@ -423,6 +423,37 @@ fn check_applies_set_values() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// Square cells are needed only by the switches that reach the nine-point
+/// Laplacian: the chapter-3 scene with `dy = 0.25` is refused, and passes with
+/// `five_point` on (it was refused whatever the switches).
+#[test]
+fn cells_need_to_be_square_only_for_the_nine_point_laplacian() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ch3_eta20.toml");
+    let o = stagger(&["check", scene, "--set", "grid.dy=0.25"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("needs dx == dy"), "{err}");
+    let o = stagger(&[
+        "check",
+        scene,
+        "--set",
+        "grid.dy=0.25",
+        "--set",
+        "switches.five_point=true",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.contains("ch3_eta20.toml with --set grid.dy=0.25 --set switches.five_point=true: ok"),
+        "{out}"
+    );
+}
+
 /// `check --set time.dt=...` checks the edited scene (dt past the elastic limit is
 /// refused) and writes nothing into the working folder: it used to leave
 /// `out/<scene>.edited.toml` behind.

@@ -362,8 +362,13 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let scratch = (!edits.is_empty()).then(|| {
                 std::env::temp_dir().join(format!("stagger-check-{}", std::process::id()))
             });
+            let shown = if edits.is_empty() {
+                scene.display().to_string()
+            } else {
+                format!("{} with --set {}", scene.display(), edits.join(" --set "))
+            };
             let code = match scene_with_edits(&scene, &edits, scratch.as_deref()) {
-                Ok(scene) => check_scene(models, &scene, &sets),
+                Ok(edited) => check_scene(models, &edited, &sets, &shown),
                 Err(code) => code,
             };
             if let Some(dir) = scratch {
@@ -859,8 +864,14 @@ fn spread_rule(doc: &mut toml::Table, slot: &str) {
 }
 
 /// `stagger check SCENE`: the scene's own checks, the model's, and the stability
-/// limits derived from the model file, with `--set` values applied.
-fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, f64)]) -> i32 {
+/// limits derived from the model file, with `--set` values applied; `shown` names
+/// the scene in the verdict (the edited scene is a scratch file).
+fn check_scene(
+    models: &[ModelEntry],
+    scene: &std::path::Path,
+    sets: &[(String, f64)],
+    shown: &str,
+) -> i32 {
     let (mut s, entry) = match load(models, scene) {
         Ok(x) => x,
         Err(code) => return code,
@@ -885,7 +896,7 @@ fn check_scene(models: &[ModelEntry], scene: &std::path::Path, sets: &[(String, 
             for n in notes.into_iter().chain(more) {
                 println!("{n}");
             }
-            println!("{}: ok", scene.display());
+            println!("{shown}: ok");
             0
         }
         Err(e) => {

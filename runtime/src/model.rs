@@ -94,8 +94,10 @@ pub struct ModelInfo {
     /// Fields with a stress (a `traction` clause): the ones a scene may give
     /// traction-free sides ([`Model::set_free_sides`] takes an index into this).
     pub traction: &'static [&'static str],
-    /// The model uses the nine-point Laplacian, which assumes `dx == dy`.
-    pub needs_square_cells: bool,
+    /// For each setting of the switches (index: switch `k` on adds `1 << k`),
+    /// whether the step uses a nine-point Laplacian, which assumes `dx == dy`
+    /// ([`ModelInfo::needs_square_cells`]).
+    pub square_cells: &'static [bool],
     /// Names the model gives the grid spacings.
     pub spacing: [&'static str; 2],
 }
@@ -114,6 +116,16 @@ impl ModelInfo {
     /// Index of the switch with this name.
     pub fn switch_index(&self, name: &str) -> Option<usize> {
         self.switches.iter().position(|p| p.name == name)
+    }
+
+    /// Whether the step with these switch values uses a nine-point Laplacian,
+    /// which assumes square cells (`dx == dy`).
+    pub fn needs_square_cells(&self, switches: &[bool]) -> bool {
+        let bits = switches
+            .iter()
+            .enumerate()
+            .fold(0, |b, (k, &on)| b | ((on as usize) << k));
+        self.square_cells.get(bits).copied().unwrap_or(true)
     }
 }
 

@@ -582,12 +582,6 @@ impl Scene {
                 "tip",
             ));
         }
-        if info.needs_square_cells && g.dx != g.dy {
-            errors.push(self.whole(
-                &format!("model `{}` uses the nine-point Laplacian, which needs dx == dy (here {} and {})", info.name, g.dx, g.dy),
-                "[grid]",
-            ));
-        }
         let dt = *s.time.dt.get_ref();
         if !(dt > 0.0) || !dt.is_finite() {
             errors.push(
@@ -609,6 +603,12 @@ impl Scene {
                     info.switches.iter().map(|s| s.name),
                 )),
             }
+        }
+        if info.needs_square_cells(&switches) && g.dx != g.dy {
+            errors.push(self.whole(
+                &format!("model `{}` uses the nine-point Laplacian with these switches, which needs dx == dy (here {} and {})", info.name, g.dx, g.dy),
+                "[grid]",
+            ));
         }
         for (name, v) in &s.params {
             if info.param_index(name.get_ref()).is_none() {

@@ -791,7 +791,13 @@ fn info_tokens(
         .traction_fields()
         .into_iter()
         .map(|f| prog.fields[f].name.clone());
-    let square = prog.needs_square_cells;
+    // Whether each specialisation (indexed by the switch bits) reaches a
+    // nine-point Laplacian.
+    let n_sw = prog.switches.len();
+    let square = (0..1usize << n_sw).map(|bits| {
+        let switches: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
+        prog.needs_square_cells(&switches)
+    });
     let [sx, sy] = &prog.spacing_names;
     quote! {
         /// What the model file declares.
@@ -806,7 +812,7 @@ fn info_tokens(
             derived: &[#(#derived),*],
             halo: #halo,
             traction: &[#(#traction),*],
-            needs_square_cells: #square,
+            square_cells: &[#(#square),*],
             spacing: [#sx, #sy],
         };
     }

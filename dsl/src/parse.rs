@@ -26,7 +26,8 @@ pub const MAX_DEPTH: usize = 256;
 pub fn parse(text: &str) -> Result<Model, Diagnostic> {
     check_nesting(text)?;
     pest::set_error_detail(true);
-    let mut pairs = ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text))?;
+    let mut pairs =
+        ModelParser::parse(Rule::file, text).map_err(|e| syntax_error(e, text, true))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     check_line_products(&file, text)?;
     check_repeated_clauses(&file)?;
@@ -173,14 +174,23 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
     check_nesting(text)?;
     pest::set_error_detail(true);
     let mut pairs =
-        ModelParser::parse(Rule::expression, text).map_err(|e| syntax_error(e, text))?;
+        ModelParser::parse(Rule::expression, text).map_err(|e| syntax_error(e, text, false))?;
     let top = pairs.next().expect("the expression rule yields one pair");
     let e = expr(top.into_inner().next().expect("grammar: an expression"));
     check_depth(&e)?;
     Ok(e)
 }
 
-fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
+/// The diagnostic of a pest error in `text`, a whole model file (`file`) or a lone
+/// expression of a scene.
+fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnostic {
+    let statement_help = |at: usize| {
+        if file {
+            statement_without_keyword(text, at)
+        } else {
+            None
+        }
+    };
     // One character, however many bytes it takes.
     let one = |p: usize| {
         (
@@ -215,7 +225,7 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
             let (s, t) = one(a.max_position);
             let d = Diagnostic::new(ErrorKind::Syntax, Span::new(s, t), "syntax error")
                 .label(format!("expected {}", join_or(&tokens)));
-            return match statement_without_keyword(text, s) {
+            return match statement_help(s) {
                 Some(help) => d.help(help),
                 None => d,
             };
@@ -246,7 +256,7 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str) -> Diagnostic {
         )),
         Some('"') => d.help("a doc string opens and closes with `\"` on the same line"),
         Some('^') => d.help("a power of a power: write `(a^b)^c` or `a^(b^c)`"),
-        _ => match statement_without_keyword(text, start) {
+        _ => match statement_help(start) {
             Some(help) => d.help(help),
             None => d,
         },
@@ -287,24 +297,29 @@ const KEYWORDS: [&str; 25] = [
     "not",
 ];
 
-/// The help for a line that begins with a name where a statement was expected
-/// (`phi' = lap9(phi)` with `update` forgotten): every statement starts with its
-/// keyword, and the text after the name says which one was meant. The error may
-/// stand at the name or just after it, since a name after a finished expression
-/// first reads as a factor of it (`param a = 1` then `b = 2 a`).
+/// The help for a line that begins with a name where a statement was expected:
+/// every statement starts with its keyword, and the text after the name says which
+/// one was meant: `phi' = lap9(phi)` (`update` forgotten), `b = 2 a` or `e @ cell =
+/// ...` (`let`). The error may stand at the name or just after it, since a name
+/// after a finished expression first reads as a factor of it (`param a = 1` then
+/// `b = 2 a`). A line that continues an expression or a declaration, or that
+/// begins with a keyword (a misplaced clause), gets none; a first line that is not
+/// the `model` statement gets its own.
 fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
     let start = start.min(text.len());
     let line_start = text[..start].rfind('\n').map_or(0, |k| k + 1);
     let line = &text[line_start..];
-    let indent = line.len() - line.trim_start_matches([' ', '\t']).len();
-    let rest = &line[indent..];
+    let line = line.split('\n').next().unwrap_or("");
+    let code = line.split('#').next().unwrap_or("");
+    let indent = code.len() - code.trim_start_matches([' ', '\t', '\u{FEFF}']).len();
+    let rest = &code[indent..];
     let len = rest
         .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
         .unwrap_or(rest.len());
     let name = &rest[..len];
-    let primes = rest[len..].len() - rest[len..].trim_start_matches('\'').len();
-    let spaces =
-        rest[len + primes..].len() - rest[len + primes..].trim_start_matches([' ', '\t']).len();
+    let after_name = &rest[len..];
+    let primes = after_name.len() - after_name.trim_start_matches('\'').len();
+    let after = after_name[primes..].trim_start_matches([' ', '\t']);
     let error_at = start - line_start;
     let first_line = text[..line_start]
         .lines()
@@ -316,31 +331,45 @@ fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
     if name.is_empty()
         || name.starts_with(|c: char| c.is_ascii_digit())
         || KEYWORDS.contains(&name)
-        || !(indent..=indent + len + primes + spaces).contains(&error_at)
+        || error_at < indent
+        || error_at > indent + (rest.len() - after.len())
         || unclosed_paren(&text[..start]).is_some()
     {
         return None;
     }
-    // A line that continues an expression (the line before ends with an operator,
-    // `(` or `,`) does not begin a statement.
+    // A line that continues an expression or a declaration (the line before ends
+    // with an operator, `(`, `,`, `=`, `:` or `@`) does not begin a statement.
     let continues = text[..line_start]
         .lines()
         .map(|l| l.split('#').next().unwrap_or("").trim_end())
         .rfind(|l| !l.trim().is_empty())
-        .is_some_and(|l| l.ends_with(['+', '-', '*', '/', '^', '(', ',', '=']));
+        .is_some_and(|l| l.ends_with(['+', '-', '*', '/', '^', '(', ',', '=', ':', '@']));
     if continues {
         return None;
     }
-    let after = rest[len..].trim_start_matches([' ', '\t']);
     let keywords = "every statement starts with a keyword: `param`, `const`, `switch`, `field`, `input`, `let`, `energy`, `fn` or `update`";
-    Some(if primes > 0 {
-        let equation = rest.split('\n').next().unwrap_or("").trim_end();
-        format!("{keywords}; an equation of motion is `update {equation}`")
-    } else if after.starts_with('=') {
-        format!("{keywords}; a derived value is `let {name} = ...`")
+    let located = after.strip_prefix('@').is_some_and(|r| {
+        let r = r.trim_start();
+        ["vertex", "cell", "xedge", "yedge"].iter().any(|l| {
+            r.strip_prefix(l)
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        })
+    });
+    if primes > 0 && after.starts_with('=') {
+        Some(format!(
+            "{keywords}; an equation of motion is `update {}`",
+            rest.trim_end()
+        ))
+    } else if primes == 0 && (after.starts_with('=') || located) {
+        Some(format!(
+            "{keywords}; a derived value is `let {}`",
+            rest.trim_end()
+        ))
+    } else if error_at == indent {
+        Some(keywords.to_string())
     } else {
-        keywords.to_string()
-    })
+        None
+    }
 }
 
 /// Whether the `(` at `open` is matched by a `)` somewhere after it.
@@ -1007,6 +1036,11 @@ mod tests {
         let e = parse(bad).unwrap_err();
         let file = crate::span::SourceFile::new("m.pf", bad);
         assert!(e.render(&file).contains("m.pf:2:9"), "{}", e.render(&file));
+        // On the first line the mark is no column: the name expected at 7.
+        let bad = "\u{FEFF}model 1\n";
+        let e = parse(bad).unwrap_err();
+        let file = crate::span::SourceFile::new("m.pf", bad);
+        assert!(e.render(&file).contains("m.pf:1:7"), "{}", e.render(&file));
     }
 
     #[test]
@@ -1029,13 +1063,53 @@ mod tests {
         assert!(help.contains("`update phi' = lap5(phi)`"), "{help}");
         let e = parse("model m\nparam a = 1\nb = 2 a\n").unwrap_err();
         assert!(
-            e.help.as_deref().unwrap_or("").contains("`let b = ...`"),
+            e.help.as_deref().unwrap_or("").contains("`let b = 2 a`"),
             "{:?}",
             e.help
         );
         // A line that continues an expression is not a statement.
         let e = parse("model m\nlet e = 1 +\n  g' (phi)\n").unwrap_err();
         assert_eq!(e.help, None);
+        let e =
+            parse("model m\nfield phi: scalar @ cell, order 1\ne @ cell = 2 phi\n").unwrap_err();
+        assert!(
+            e.help
+                .as_deref()
+                .unwrap_or("")
+                .contains("`let e @ cell = 2 phi`"),
+            "{:?}",
+            e.help
+        );
+        // A continuation line with a prime, and one after `:`, are not statements.
+        let e = parse("model m\nparam a = 1\n  g' (phi)\n").unwrap_err();
+        assert_eq!(e.help, None, "{e:?}");
+        let e = parse("model m\nfield phi:\n  scalr @ cell, order 1\n").unwrap_err();
+        assert_eq!(e.help, None, "{e:?}");
+        // A comment is not part of the equation suggested.
+        let e = parse("model m\nfield phi: scalar @ cell, order 1\nphi' = lap5(phi) # rate\n")
+            .unwrap_err();
+        assert!(
+            e.help
+                .as_deref()
+                .unwrap_or("")
+                .contains("`update phi' = lap5(phi)`"),
+            "{:?}",
+            e.help
+        );
+        // A scene's expression is not a model file.
+        let e = parse_expression("phi = 0.5").unwrap_err();
+        assert_eq!(e.help, None, "{e:?}");
+        let e = parse_expression(".5").unwrap_err();
+        assert_eq!(e.help, None, "{e:?}");
+        let e = parse("\u{FEFF}modle m\n").unwrap_err();
+        assert!(
+            e.help
+                .as_deref()
+                .unwrap_or("")
+                .contains("begins with `model"),
+            "{:?}",
+            e.help
+        );
         let e = parse("grid spacing dx, dy\n").unwrap_err();
         assert!(
             e.help

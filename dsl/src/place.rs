@@ -535,7 +535,9 @@ impl<'m> Placer<'m> {
                     // The numerator marks this Laplacian: the arena's nodes are
                     // binary and kept as children, so whatever reads the
                     // Laplacian reaches this node (`Program::needs_square_cells`).
-                    self.prog.square_cell_nodes.push(total);
+                    if !self.is_invariant(total) {
+                        self.prog.square_cell_nodes.push(total);
+                    }
                     Ok(self.divide(total, denom))
                 }
             }

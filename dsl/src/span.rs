@@ -50,13 +50,20 @@ impl SourceFile {
         let before = &self.text[..offset];
         let line = before.matches('\n').count() + 1;
         let line_start = before.rfind('\n').map_or(0, |p| p + 1);
-        let col = self.text[line_start..offset].chars().count() + 1;
+        // A byte order mark opening the file is not a column.
+        let col = self.text[line_start..offset]
+            .chars()
+            .filter(|&c| !(line_start == 0 && c == '\u{FEFF}'))
+            .count()
+            + 1;
         (line, col)
     }
 
-    /// The text of a one-based line, without its newline.
+    /// The text of a one-based line, without its newline (nor the byte order mark
+    /// that may open the file).
     pub fn line_text(&self, line: usize) -> &str {
-        self.text.lines().nth(line - 1).unwrap_or("")
+        let text = self.text.strip_prefix('\u{FEFF}').unwrap_or(&self.text);
+        text.lines().nth(line - 1).unwrap_or("")
     }
 
     /// The trimmed source line a span starts on, for comments in generated code.

@@ -460,15 +460,22 @@ fn cells_need_to_be_square_only_for_the_nine_point_laplacian() {
 #[test]
 fn check_with_a_scene_edit_leaves_no_file() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ch3_eta20.toml");
-    let dir = std::env::temp_dir().join(format!("stagger-check-cwd-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let dir = base.join(format!("check-cwd-{}", std::process::id()));
+    let tmp = base.join(format!("check-tmp-{}", std::process::id()));
+    for d in [&dir, &tmp] {
+        let _ = std::fs::remove_dir_all(d);
+        std::fs::create_dir_all(d).unwrap();
+    }
     let run = |dt: &str| {
         std::process::Command::new(env!("CARGO_BIN_EXE_stagger"))
             .args(["check", scene, "--set", &format!("time.dt={dt}")])
             .current_dir(&dir)
+            .env("TMPDIR", &tmp)
             .output()
             .unwrap()
     };
+    let kept = || std::fs::read_dir(&tmp).unwrap().count();
     let o = run("0.5");
     assert_eq!(
         o.status.code(),
@@ -476,6 +483,9 @@ fn check_with_a_scene_edit_leaves_no_file() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The refused check keeps the edited scene its messages point into, and says where.
+    assert_eq!(kept(), 1);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is kept in"));
     let o = run("0.001");
     assert_eq!(
         o.status.code(),
@@ -483,10 +493,13 @@ fn check_with_a_scene_edit_leaves_no_file() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    assert_eq!(kept(), 1, "a passing check keeps nothing");
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
     assert!(left.is_empty(), "check left {left:?} in its working folder");
-    std::fs::remove_dir_all(&dir).unwrap();
+    for d in [&dir, &tmp] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }

@@ -356,12 +356,21 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let Some((edits, sets)) = split_sets(set) else {
                 return 2;
             };
-            // A check keeps nothing: a scene edited by `--set time.dt=...` is
-            // written to a folder of its own in the system's temporary folder,
-            // removed after.
-            let scratch = (!edits.is_empty()).then(|| {
-                std::env::temp_dir().join(format!("stagger-check-{}", std::process::id()))
-            });
+            // A check keeps nothing when it passes: a scene edited by `--set
+            // time.dt=...` is written to a new folder of its own in the system's
+            // temporary folder, removed after. A refused one is kept, since the
+            // messages point into it.
+            let scratch = if edits.is_empty() {
+                None
+            } else {
+                match scratch_folder() {
+                    Ok(dir) => Some(dir),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return 2;
+                    }
+                }
+            };
             let shown = if edits.is_empty() {
                 scene.display().to_string()
             } else {
@@ -372,7 +381,14 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 Err(code) => code,
             };
             if let Some(dir) = scratch {
-                let _ = std::fs::remove_dir_all(dir);
+                if code == 0 {
+                    let _ = std::fs::remove_dir_all(dir);
+                } else {
+                    eprintln!(
+                        "(the edited scene these messages point into is kept in {})",
+                        dir.display()
+                    );
+                }
             }
             code
         }
@@ -738,6 +754,28 @@ fn start_threads(threads: Option<usize>, flush: bool) -> Result<(), String> {
         Some(n) => format!("cannot start {n} threads: {e}"),
         None => format!("cannot start the worker threads: {e}"),
     })
+}
+
+/// A folder made for this process in the system's temporary folder: a new one
+/// (`create_dir` refuses a name that exists, link or not), so nothing of anyone
+/// else's is written through or removed.
+fn scratch_folder() -> Result<PathBuf, String> {
+    let base = std::env::temp_dir();
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    let mut last = String::new();
+    for k in 0..100u32 {
+        let dir = base.join(format!("stagger-check-{}-{nanos}-{k}", std::process::id()));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(format!(
+        "cannot make a scratch folder in {}: {last}",
+        base.display()
+    ))
 }
 
 /// `--set` values split into scene-key edits (`time.dt=0.001`) and numbers for

@@ -17,10 +17,12 @@ pub fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// `stagger ARGS...`, its exit status and output.
+/// `stagger ARGS...`, its exit status and output. Its temporary folder (where a
+/// refused `check --set` keeps the edited scene) is Cargo's for these tests.
 pub fn stagger(args: &[&str]) -> Output {
     Command::new(BIN)
         .args(args)
+        .env("TMPDIR", env!("CARGO_TARGET_TMPDIR"))
         .output()
         .expect("the binary runs")
 }

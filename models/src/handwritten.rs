@@ -47,7 +47,7 @@ pub struct Params {
 }
 
 /// The hand-written fracture model, a [`Model`] with the same slots as the
-/// generated `fracture` (without the `five_point` switch, which stays off).
+/// generated `fracture`.
 pub struct HandFracture {
     grid: Grid,
     /// Parameter values; change them between steps.
@@ -148,6 +148,13 @@ impl HandFracture {
     /// own stress (eq. 2.2.7), `eps_xy` in the energy (eq. 2.1.8).
     pub fn shear_as_printed(mut self, on: bool) -> Self {
         self.switches[4] = on;
+        self
+    }
+
+    /// The same model with the five-point Laplacian for `phi` (switch
+    /// `five_point`), which also holds on cells that are not square.
+    pub fn five_point(mut self, on: bool) -> Self {
+        self.switches[3] = on;
         self
     }
 
@@ -256,6 +263,7 @@ impl HandFracture {
         let (dx, dy) = (self.grid.dx, self.grid.dy);
         let damping = self.switches[1];
         let bounded = self.switches[2];
+        let five_point = self.switches[3];
         let h = self.h;
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let w = nx + 2 * h;
@@ -324,12 +332,17 @@ impl HandFracture {
                 let q = |dc: isize, dr: isize| {
                     phi[[(r as isize + dr) as usize, (c as isize + dc) as usize]]
                 };
-                let lap = (q(-1, -1) + 4.0 * q(-1, 0) + 4.0 * q(1, 0) + q(1, 1) - 20.0 * q(0, 0)
-                    + q(1, -1)
-                    + 4.0 * q(0, -1)
-                    + 4.0 * q(0, 1)
-                    + q(-1, 1))
-                    / (6.0 * dx * dx);
+                let lap = if five_point {
+                    (q(-1, 0) - 2.0 * q(0, 0) + q(1, 0)) / (dx * dx)
+                        + (q(0, -1) - 2.0 * q(0, 0) + q(0, 1)) / (dy * dy)
+                } else {
+                    (q(-1, -1) + 4.0 * q(-1, 0) + 4.0 * q(1, 0) + q(1, 1) - 20.0 * q(0, 0)
+                        + q(1, -1)
+                        + 4.0 * q(0, -1)
+                        + 4.0 * q(0, 1)
+                        + q(-1, 1))
+                        / (6.0 * dx * dx)
+                };
                 let ph = q(0, 0);
                 let v_prime = 0.5 * ph - 1.5 * ph * ph + ph * ph * ph;
                 let g_prime = 12.0 * ph * ph - 12.0 * ph * ph * ph;
@@ -483,8 +496,12 @@ impl Model<f64> for HandFracture {
 }
 
 /// Builds the hand-written model for the switch values (thermal, damping, bounded,
-/// five_point (ignored: always nine-point), shear_as_printed).
+/// five_point, shear_as_printed).
 pub fn build(grid: Grid, switches: &[bool]) -> Box<dyn Model<f64>> {
     let s = |k: usize| switches.get(k).copied().unwrap_or(false);
-    Box::new(HandFracture::new(grid, s(0), s(1), s(2)).shear_as_printed(s(4)))
+    Box::new(
+        HandFracture::new(grid, s(0), s(1), s(2))
+            .five_point(s(3))
+            .shear_as_printed(s(4)),
+    )
 }

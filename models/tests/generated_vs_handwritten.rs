@@ -37,7 +37,16 @@ fn relative_difference(
 /// too (mobility M = 0.8, driving scale kappa = 0.9), so that both kernels are
 /// compared on them.
 fn reduced(shear_as_printed: bool) -> Scene {
-    let switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
+    reduced_with(shear_as_printed, false)
+}
+
+/// [`reduced`], with the five-point Laplacian on cells 0.2 x 0.25 when
+/// `five_point_on_oblong_cells`.
+fn reduced_with(shear_as_printed: bool, five_point_on_oblong_cells: bool) -> Scene {
+    let mut switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
+    if five_point_on_oblong_cells {
+        switch.push_str("\nfive_point = true");
+    }
     let readings = if shear_as_printed {
         "D = 1.0\nM = 0.8\nkappa = 0.9"
     } else {
@@ -50,6 +59,14 @@ fn reduced(shear_as_printed: bool) -> Scene {
         .replace("ny = 400", "ny = 100")
         .replace("eta = 20", "eta = 9")
         .replace("t_hold = 5.0", "t_hold = 1.0");
+    // Taller cells: the same displacement of the edges is a smaller strain, so
+    // the load rises with dy to keep the crack running.
+    let text = if five_point_on_oblong_cells {
+        text.replace("dy = 0.2", "dy = 0.25")
+            .replace("eta = 9", "eta = 11.25")
+    } else {
+        text
+    };
     Scene::parse("reduced.toml", &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -72,8 +89,21 @@ fn generated_kernel_matches_the_hand_written_one_with_the_shear_as_printed() {
     ch3_comparison(true);
 }
 
+/// The five-point Laplacian on cells that are not square (0.2 x 0.25), which the
+/// scene check allows for this switch only.
+#[test]
+fn generated_kernel_matches_the_hand_written_one_with_five_points_on_oblong_cells() {
+    let scene = reduced_with(false, true);
+    assert_eq!(scene.spec.grid.dy, 0.25);
+    comparison(&scene);
+}
+
 fn ch3_comparison(shear_as_printed: bool) {
-    let scene = reduced(shear_as_printed);
+    comparison(&reduced(shear_as_printed));
+}
+
+fn comparison(scene: &Scene) {
+    let scene = scene.clone();
     let (mut generated, mut hand) = both(&scene);
     let dt = *scene.spec.time.dt.get_ref();
     let steps = 4000;

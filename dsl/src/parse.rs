@@ -321,11 +321,13 @@ fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
     let primes = after_name.len() - after_name.trim_start_matches('\'').len();
     let after = after_name[primes..].trim_start_matches([' ', '\t']);
     let error_at = start - line_start;
-    let first_line = text[..line_start]
-        .lines()
-        .map(|l| l.split('#').next().unwrap_or("").trim())
-        .all(|l| l.is_empty() || l == "\u{FEFF}");
-    if first_line && error_at == indent && name != "model" {
+    // The last character of code before this line (comments and doc strings
+    // skipped); none on the file's first line of code.
+    let last_before = code_chars(&text[..line_start])
+        .map(|(_, c)| c)
+        .filter(|c| !c.is_whitespace() && *c != '\u{FEFF}')
+        .last();
+    if last_before.is_none() && error_at == indent && name != "model" {
         return Some("a model file begins with `model NAME \"doc\"`".to_string());
     }
     if name.is_empty()
@@ -337,21 +339,16 @@ fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
     {
         return None;
     }
-    // A line that continues an expression or a declaration (the line before ends
-    // with an operator, `(`, `,`, `=`, `:` or `@`) does not begin a statement.
-    let continues = text[..line_start]
-        .lines()
-        .map(|l| l.split('#').next().unwrap_or("").trim_end())
-        .rfind(|l| !l.trim().is_empty())
-        .is_some_and(|l| l.ends_with(['+', '-', '*', '/', '^', '(', ',', '=', ':', '@']));
-    if continues {
+    // A line that continues an expression or a declaration (the code before it
+    // ends with an operator, `(`, `,`, `=`, `:` or `@`) does not begin a statement.
+    if last_before.is_some_and(|c| "+-*/^(,=:@".contains(c)) {
         return None;
     }
     let keywords = "every statement starts with a keyword: `param`, `const`, `switch`, `field`, `input`, `let`, `energy`, `fn` or `update`";
     let located = after.strip_prefix('@').is_some_and(|r| {
         let r = r.trim_start();
-        ["vertex", "cell", "xedge", "yedge"].iter().any(|l| {
-            r.strip_prefix(l)
+        Location::ALL.iter().any(|l| {
+            r.strip_prefix(l.keyword())
                 .is_some_and(|r| r.trim_start().starts_with('='))
         })
     });
@@ -1055,81 +1052,47 @@ mod tests {
         assert_eq!(words, ours);
     }
 
+    /// The help of the syntax error in a model file (empty if none).
+    fn help_of(text: &str) -> String {
+        parse(text).unwrap_err().help.unwrap_or_default()
+    }
+
     #[test]
     fn a_statement_without_its_keyword_is_named() {
-        let e =
-            parse("model m\nfield phi: scalar @ cell, order 1\nphi' = lap5(phi)\n").unwrap_err();
-        let help = e.help.clone().unwrap_or_default();
+        let phi = "model m\nfield phi: scalar @ cell, order 1\n";
+        let help = help_of(&format!("{phi}phi' = lap5(phi)\n"));
         assert!(help.contains("`update phi' = lap5(phi)`"), "{help}");
-        let e = parse("model m\nparam a = 1\nb = 2 a\n").unwrap_err();
-        assert!(
-            e.help.as_deref().unwrap_or("").contains("`let b = 2 a`"),
-            "{:?}",
-            e.help
-        );
-        // A line that continues an expression is not a statement.
-        let e = parse("model m\nlet e = 1 +\n  g' (phi)\n").unwrap_err();
-        assert_eq!(e.help, None);
-        let e =
-            parse("model m\nfield phi: scalar @ cell, order 1\ne @ cell = 2 phi\n").unwrap_err();
-        assert!(
-            e.help
-                .as_deref()
-                .unwrap_or("")
-                .contains("`let e @ cell = 2 phi`"),
-            "{:?}",
-            e.help
-        );
-        // A continuation line with a prime, and one after `:`, are not statements.
-        let e = parse("model m\nparam a = 1\n  g' (phi)\n").unwrap_err();
-        assert_eq!(e.help, None, "{e:?}");
-        let e = parse("model m\nfield phi:\n  scalr @ cell, order 1\n").unwrap_err();
-        assert_eq!(e.help, None, "{e:?}");
+        let help = help_of("model m\nparam a = 1\nb = 2 a\n");
+        assert!(help.contains("`let b = 2 a`"), "{help}");
+        let help = help_of(&format!("{phi}e @ cell = 2 phi\n"));
+        assert!(help.contains("`let e @ cell = 2 phi`"), "{help}");
         // A comment is not part of the equation suggested.
-        let e = parse("model m\nfield phi: scalar @ cell, order 1\nphi' = lap5(phi) # rate\n")
-            .unwrap_err();
-        assert!(
-            e.help
-                .as_deref()
-                .unwrap_or("")
-                .contains("`update phi' = lap5(phi)`"),
-            "{:?}",
-            e.help
-        );
+        let help = help_of(&format!("{phi}phi' = lap5(phi) # rate\n"));
+        assert!(help.contains("`update phi' = lap5(phi)`"), "{help}");
+        // A first line that is not the model statement.
+        for text in [
+            "\u{FEFF}modle m\n",
+            "grid spacing dx, dy\n",
+            "# a comment\nmodle m\n",
+        ] {
+            let help = help_of(text);
+            assert!(help.contains("begins with `model"), "{text:?}: {help}");
+        }
+        // A line that continues an expression (also with a prime, or after `:`)
+        // or begins with a clause is not a statement.
+        for text in [
+            "model m\nlet e = 1 +\n  g' (phi)\n",
+            "model m\nparam a = 1\n  g' (phi)\n",
+            "model m\nfield phi:\n  scalr @ cell, order 1\n",
+            "model m\nfield phi: scalar @ cell, order 1\n  clamp 0, 1\n",
+        ] {
+            assert_eq!(help_of(text), "", "{text:?}");
+        }
         // A scene's expression is not a model file.
-        let e = parse_expression("phi = 0.5").unwrap_err();
-        assert_eq!(e.help, None, "{e:?}");
-        let e = parse_expression(".5").unwrap_err();
-        assert_eq!(e.help, None, "{e:?}");
-        let e = parse("\u{FEFF}modle m\n").unwrap_err();
-        assert!(
-            e.help
-                .as_deref()
-                .unwrap_or("")
-                .contains("begins with `model"),
-            "{:?}",
-            e.help
-        );
-        let e = parse("grid spacing dx, dy\n").unwrap_err();
-        assert!(
-            e.help
-                .as_deref()
-                .unwrap_or("")
-                .contains("begins with `model"),
-            "{:?}",
-            e.help
-        );
-        let e = parse("model m\nfield phi: scalar @ cell, order 1\n  clamp 0, 1\n").unwrap_err();
-        assert_eq!(e.help, None);
-        let e = parse("# a comment\nmodle m\n").unwrap_err();
-        assert!(
-            e.help
-                .as_deref()
-                .unwrap_or("")
-                .contains("begins with `model"),
-            "{:?}",
-            e.help
-        );
+        for text in ["phi = 0.5", ".5"] {
+            let e = parse_expression(text).unwrap_err();
+            assert_eq!(e.help, None, "{e:?}");
+        }
     }
 
     #[test]

@@ -268,51 +268,33 @@ impl Program {
     /// Whether the step, or a located `let` it can write as an output, reaches a
     /// nine-point Laplacian when the switches take these values.
     pub fn needs_square_cells(&self, switches: &[bool]) -> bool {
-        let mut roots: Vec<StId> = self
+        let lets: Vec<StId> = self
             .intermediates
             .iter()
             .filter(|i| matches!(i.origin, Origin::Let(_)))
             .map(|i| i.value)
             .collect();
-        let (_, _, mut seen) = self.reach(switches);
-        for r in roots.drain(..) {
-            seen.extend(self.reached_from(r, switches));
-        }
+        let (_, _, seen) = self.reach(switches, &lets);
         self.square_cell_nodes.iter().any(|n| seen.contains(n))
-    }
-
-    /// The nodes reached from `root`, with the switches deciding every `if`.
-    fn reached_from(&self, root: StId, switches: &[bool]) -> std::collections::HashSet<StId> {
-        let mut seen = std::collections::HashSet::new();
-        let mut stack = vec![root];
-        while let Some(id) = stack.pop() {
-            if !seen.insert(id) {
-                continue;
-            }
-            match self.arena.node(id) {
-                Node::Select(c, a, b) => stack.push(if c.holds(switches) { *a } else { *b }),
-                Node::Leaf(Access::Inter { id: k, .. }) => {
-                    stack.push(self.intermediates[*k as usize].value)
-                }
-                other => stack.extend(other.children()),
-            }
-        }
-        seen
     }
 
     /// The slots and the intermediates the step reaches with these switches (every
     /// `if` decided by them).
     fn live(&self, switches: &[bool]) -> (Vec<bool>, Vec<bool>) {
-        let (used, inters, _) = self.reach(switches);
+        let (used, inters, _) = self.reach(switches, &[]);
         (used, inters)
     }
 
-    /// [`Program::live`], with every node reached.
-    fn reach(&self, switches: &[bool]) -> (Vec<bool>, Vec<bool>, std::collections::HashSet<StId>) {
+    /// [`Program::live`] from the updates and `more` roots, with every node reached.
+    fn reach(
+        &self,
+        switches: &[bool],
+        more: &[StId],
+    ) -> (Vec<bool>, Vec<bool>, std::collections::HashSet<StId>) {
         let mut used = vec![false; self.slots.len()];
         let mut inters = vec![false; self.intermediates.len()];
         let mut seen = std::collections::HashSet::new();
-        let mut stack: Vec<StId> = Vec::new();
+        let mut stack: Vec<StId> = more.to_vec();
         for u in &self.updates {
             for &s in u.slots.iter().chain(u.velocity.iter().flatten()) {
                 used[s as usize] = true;

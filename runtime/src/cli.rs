@@ -371,13 +371,8 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                     }
                 }
             };
-            let shown = if edits.is_empty() {
-                scene.display().to_string()
-            } else {
-                format!("{} with --set {}", scene.display(), edits.join(" --set "))
-            };
             let code = match scene_with_edits(&scene, &edits, scratch.as_deref()) {
-                Ok(edited) => check_scene(models, &edited, &sets, &shown),
+                Ok(edited) => check_scene(models, &edited, &sets, &edited_name(&scene, &edits)),
                 Err(code) => code,
             };
             if let Some(dir) = scratch {
@@ -871,16 +866,19 @@ fn edit_scene(
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let edited = dir.join(format!("{stem}.edited.toml"));
     let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
-    std::fs::write(
-        &edited,
-        format!(
-            "# {} with --set {}\n{body}",
-            path.display(),
-            edits.join(" --set ")
-        ),
-    )
-    .map_err(|e| format!("cannot write {}: {e}", edited.display()))?;
+    std::fs::write(&edited, format!("# {}\n{body}", edited_name(path, edits)))
+        .map_err(|e| format!("cannot write {}: {e}", edited.display()))?;
     Ok(edited)
+}
+
+/// `SCENE with --set A --set B`: what a scene edited by `edits` is called (the
+/// scene's path alone without edits).
+fn edited_name(path: &std::path::Path, edits: &[String]) -> String {
+    if edits.is_empty() {
+        path.display().to_string()
+    } else {
+        format!("{} with --set {}", path.display(), edits.join(" --set "))
+    }
 }
 
 /// The sides a boundary rule names.

@@ -192,9 +192,8 @@ pub fn generate(
         quote! { 0 #(| #terms)* }
     };
     // Which slots each specialisation allocates.
-    let used_rows: Vec<TokenStream> = (0..(1usize << n_sw))
-        .map(|bits| {
-            let switches: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
+    let used_rows: Vec<TokenStream> = switch_settings(n_sw)
+        .map(|switches| {
             let used = used_with_derived(prog, &switches, &derived_list);
             quote! { [#(#used),*] }
         })
@@ -322,9 +321,8 @@ pub fn generate(
             }
         })
         .collect();
-    let build_arms: Vec<TokenStream> = (0..(1usize << n_sw))
-        .map(|bits| {
-            let vals: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
+    let build_arms: Vec<TokenStream> = switch_settings(n_sw)
+        .map(|vals| {
             quote! { (#(#vals,)*) => Box::new(#type_name::<T #(, #vals)*>::new(grid)) }
         })
         .collect();
@@ -587,6 +585,12 @@ pub fn generate(
     }
 }
 
+/// Every setting of `n` switches, in the order of the specialisations: setting
+/// `bits` has switch `k` on when bit `k` is set (the generated `VARIANT`).
+fn switch_settings(n: usize) -> impl Iterator<Item = Vec<bool>> {
+    (0..1usize << n).map(move |bits| (0..n).map(|k| bits & (1 << k) != 0).collect())
+}
+
 /// Slots the step or any derived quantity reads or writes with these switches.
 fn used_with_derived(prog: &Program, switches: &[bool], derived: &[usize]) -> Vec<bool> {
     let mut used = prog.used_slots(switches);
@@ -793,11 +797,7 @@ fn info_tokens(
         .map(|f| prog.fields[f].name.clone());
     // Whether each specialisation (indexed by the switch bits) reaches a
     // nine-point Laplacian.
-    let n_sw = prog.switches.len();
-    let square = (0..1usize << n_sw).map(|bits| {
-        let switches: Vec<bool> = (0..n_sw).map(|k| bits & (1 << k) != 0).collect();
-        prog.needs_square_cells(&switches)
-    });
+    let square = switch_settings(prog.switches.len()).map(|s| prog.needs_square_cells(&s));
     let [sx, sy] = &prog.spacing_names;
     quote! {
         /// What the model file declares.

@@ -45,78 +45,9 @@ impl Rank {
     }
 }
 
-/// Where on the staggered grid a quantity lives. Index `(i, j)` of every location
-/// belongs to the vertex `(i, j)`: the cell is the one whose lower-left corner it is
-/// (centre `(i+1/2, j+1/2)`), the x-edge runs from it in +x (midpoint `(i+1/2, j)`),
-/// the y-edge in +y (midpoint `(i, j+1/2)`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Location {
-    /// The grid vertex `(i, j)`.
-    Vertex,
-    /// The cell centre `(i+1/2, j+1/2)`.
-    Cell,
-    /// The midpoint `(i+1/2, j)` of the edge along x.
-    XEdge,
-    /// The midpoint `(i, j+1/2)` of the edge along y.
-    YEdge,
-}
-
-impl Location {
-    /// Every location, in declaration order.
-    pub const ALL: [Location; 4] = [
-        Location::Vertex,
-        Location::Cell,
-        Location::XEdge,
-        Location::YEdge,
-    ];
-
-    /// The location's keyword in a model file (`vertex`, `cell`, `xedge`, `yedge`).
-    pub fn keyword(self) -> &'static str {
-        match self {
-            Location::Vertex => "vertex",
-            Location::Cell => "cell",
-            Location::XEdge => "xedge",
-            Location::YEdge => "yedge",
-        }
-    }
-
-    /// Whether the location sits half a cell along x and along y from the vertex.
-    pub fn half(self) -> (bool, bool) {
-        match self {
-            Location::Vertex => (false, false),
-            Location::Cell => (true, true),
-            Location::XEdge => (true, false),
-            Location::YEdge => (false, true),
-        }
-    }
-
-    /// The location half a cell along x from the vertex if `hx`, and along y if `hy`:
-    /// the inverse of [`Location::half`].
-    pub fn from_half(hx: bool, hy: bool) -> Location {
-        match (hx, hy) {
-            (false, false) => Location::Vertex,
-            (true, true) => Location::Cell,
-            (true, false) => Location::XEdge,
-            (false, true) => Location::YEdge,
-        }
-    }
-
-    /// The location half a cell away along one axis (0 = x, 1 = y).
-    pub fn toggled(self, axis: usize) -> Location {
-        let (hx, hy) = self.half();
-        if axis == 0 {
-            Location::from_half(!hx, hy)
-        } else {
-            Location::from_half(hx, !hy)
-        }
-    }
-
-    /// Number of axes along which two locations differ (0, 1 or 2).
-    pub fn distance(self, other: Location) -> usize {
-        let (a, b) = (self.half(), other.half());
-        usize::from(a.0 != b.0) + usize::from(a.1 != b.1)
-    }
-}
+/// Where on the staggered grid a quantity lives: the kernel contract's definition,
+/// which the generated code names too.
+pub use stagger_runtime::Location;
 
 /// A parsed model file: the `model` statement and every statement after it.
 #[derive(Clone, Debug, PartialEq)]

@@ -46,16 +46,8 @@ pub enum Role {
     Input,
 }
 
-/// What a storage slot (one scalar array) holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SlotKind {
-    /// A component of an evolved field.
-    State,
-    /// A component of the velocity of a second-order field.
-    Velocity,
-    /// A component of an input.
-    Input,
-}
+/// What a storage slot (one scalar array) holds: the kernel contract's definition.
+pub use stagger_runtime::SlotKind;
 
 /// One scalar array: a component of a field, of a velocity, or of an input.
 #[derive(Clone, Debug)]

@@ -6,8 +6,8 @@
 //! last lines give cell-updates per second and bytes moved per second per kernel.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use stagger_app::scene::{Scene, Setup};
 use stagger_models::{fracture, fracture_recompute, handwritten};
-use stagger_runtime::scene::{Scene, Setup};
 use stagger_runtime::{Model, Real};
 use std::hint::black_box;
 

@@ -21,8 +21,8 @@
 //! `stagger run` does (the table is timed with IEEE subnormals unless set).
 
 use rayon::prelude::*;
+use stagger_app::scene::{Scene, Setup};
 use stagger_models::{fracture, fracture_recompute, handwritten, naive};
-use stagger_runtime::scene::{Scene, Setup};
 use stagger_runtime::{Model, Real};
 use std::hint::black_box;
 use std::time::Instant;
@@ -217,7 +217,7 @@ fn main() {
             let mut pool = rayon::ThreadPoolBuilder::new().num_threads(threads);
             if std::env::var("FTZ").is_ok_and(|v| v == "1") {
                 pool = pool.start_handler(|_| {
-                    stagger_runtime::subnormal::flush_to_zero();
+                    stagger_app::run::subnormal::flush_to_zero();
                 });
             }
             let pool = pool.build().unwrap();
@@ -356,7 +356,7 @@ fn main() {
 
 /// The fused kernel from a state 2000 steps in, where the fields ahead of the
 /// wave fronts pass through the subnormal range, with IEEE arithmetic and with
-/// subnormals flushed to zero (what `stagger run` does; stagger_runtime::subnormal).
+/// subnormals flushed to zero (what `stagger run` does; stagger_app::run::subnormal).
 fn subnormals() {
     let s = scene(800, 400);
     let state = state_after(&s, 2000);
@@ -365,7 +365,7 @@ fn subnormals() {
         let mut pool = rayon::ThreadPoolBuilder::new().num_threads(1);
         if flush {
             pool = pool.start_handler(|_| {
-                stagger_runtime::subnormal::flush_to_zero();
+                stagger_app::run::subnormal::flush_to_zero();
             });
         }
         let pool = pool.build().unwrap();
@@ -411,7 +411,7 @@ fn subnormals() {
 /// The interpreter on the same state, one step (it is sequential and slow).
 fn interpreter(s: &Scene, state: &[Option<stagger_runtime::Field<f64>>]) -> f64 {
     use stagger_dsl::interp::{Interpreter, Shape};
-    let prog = stagger_runtime::limits::program(fracture::INFO.source, "fracture.pf").unwrap();
+    let prog = stagger_app::run::limits::program(fracture::INFO.source, "fracture.pf").unwrap();
     let mut m = setup::<f64>(s, fracture::build::<f64>);
     load(&mut *m.model, state);
     m.boundaries.apply(&mut *m.model);

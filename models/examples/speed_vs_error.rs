@@ -20,10 +20,10 @@
 //! speed error, the Pareto front marked) and names the fastest configuration
 //! within 1% of the reference crack speed.
 
+use stagger_app::run::checkpoint::Provenance;
+use stagger_app::run::{RunOptions, run};
+use stagger_app::scene::Scene;
 use stagger_models::fracture;
-use stagger_runtime::checkpoint::Provenance;
-use stagger_runtime::runner::{RunOptions, run};
-use stagger_runtime::scene::Scene;
 use std::path::{Path, PathBuf};
 
 const L: f64 = 40.0;
@@ -104,8 +104,8 @@ fn limit(c: &Config) -> f64 {
         .setup::<f64>(&fracture::INFO, fracture::build::<f64>)
         .unwrap_or_else(|e| panic!("{e}"));
     setup.boundaries.apply(&mut *setup.model);
-    let prog = stagger_runtime::limits::program(fracture::INFO.source, "fracture.pf").unwrap();
-    stagger_runtime::limits::predict(&*setup.model, &prog, 0.0)
+    let prog = stagger_app::run::limits::program(fracture::INFO.source, "fracture.pf").unwrap();
+    stagger_app::run::limits::predict(&*setup.model, &prog, 0.0)
         .iter()
         .map(|l| l.dt_max)
         .fold(f64::INFINITY, f64::min)
@@ -232,7 +232,7 @@ fn outcome(
 
 /// The row length and the values of a snapshot, if the run wrote it.
 fn read_npy(path: &Path) -> Option<(usize, Vec<f64>)> {
-    let a = stagger_runtime::output::read_npy(path).ok()?;
+    let a = stagger_app::io::output::read_npy(path).ok()?;
     Some((a.ncols(), a.iter().copied().collect()))
 }
 
@@ -401,7 +401,7 @@ fn main() {
         .zip(&front)
         .map(|((c, e, n), f)| (*c, *e, n.clone(), *f))
         .collect();
-    if let Err(e) = stagger_runtime::plots::pareto_png(
+    if let Err(e) = stagger_app::io::plots::pareto_png(
         &out.join("pareto.png"),
         "chapter-3 crack: cost against crack-speed error",
         "seconds of stepping per time unit",

@@ -17,7 +17,7 @@ pub mod handwritten;
 pub mod naive;
 pub mod stability;
 
-use stagger_runtime::cli::ModelEntry;
+use stagger_app::cli::ModelEntry;
 
 /// The models the `stagger` binary runs.
 pub fn entries() -> Vec<ModelEntry> {
@@ -28,7 +28,7 @@ pub fn entries() -> Vec<ModelEntry> {
             build_f32: fracture::build::<f32>,
             ir: fracture::IR,
             // The time step is checked against limits derived from the model file
-            // itself (stagger_runtime::limits); `stability` reports the closed forms.
+            // itself (stagger_app::run::limits); `stability` reports the closed forms.
             check: None,
             stability: Some(stability::report),
         },

@@ -10,8 +10,5 @@ fn main() {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let default = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/ch3_eta20.toml");
-    std::process::exit(stagger_runtime::cli::main(
-        &stagger_models::entries(),
-        &default,
-    ));
+    std::process::exit(stagger_app::cli::main(&stagger_models::entries(), &default));
 }

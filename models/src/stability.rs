@@ -1,6 +1,6 @@
 //! Closed-form stability limits of the fracture model's explicit scheme: the
 //! report after a run, and the oracle the limits the runtime derives from the
-//! model file (`stagger_runtime::limits`) are tested against.
+//! model file (`stagger_app::run::limits`) are tested against.
 //!
 //! - Elastic waves (semi-implicit Euler is leapfrog): the discrete operator of the
 //!   staggered scheme has eigenvalues `(lambda + 2 mu) (a^2 + b^2)` (P) and
@@ -17,7 +17,7 @@
 //!   reaches, so this part is quoted, not enforced (a run past it is caught as a
 //!   blow-up, or held in [0, 1] by `bounded`).
 
-use stagger_runtime::scene::Scene;
+use stagger_app::scene::Scene;
 
 /// The largest stable time steps of the fracture scheme's parts.
 #[derive(Clone, Debug, PartialEq)]

@@ -10,8 +10,8 @@
 //! change in the scheme does (halving one weight of one edge average changes the
 //! displacements by order one within 1000 steps).
 
+use stagger_app::scene::{Scene, Setup};
 use stagger_models::{fracture, handwritten};
-use stagger_runtime::scene::{Scene, Setup};
 
 const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
 

@@ -260,7 +260,7 @@ fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_sta
     // The last good state reads back whole, is the check before the failing one,
     // and is inside the band.
     let bytes = std::fs::read(out.join("last_good.ckpt")).unwrap();
-    let c = stagger_runtime::checkpoint::decode(Path::new("last_good.ckpt"), &bytes).unwrap();
+    let c = stagger_app::run::checkpoint::decode(Path::new("last_good.ckpt"), &bytes).unwrap();
     assert_eq!(c.header.step + 5, failed);
     let phi = &c.data[c
         .header

@@ -10,8 +10,8 @@
 //! of the generated kernel that treats the two signs differently (a sign slip in one
 //! stress component, an edge average that drops a minus).
 
+use stagger_app::scene::{Scene, Setup};
 use stagger_models::fracture;
-use stagger_runtime::scene::{Scene, Setup};
 
 const SCENE: &str = include_str!("../scenes/ch4_gamma350.toml");
 

@@ -164,7 +164,7 @@ pub fn max_diff(a: &Field<f64>, b: &Field<f64>) -> f64 {
         .zip(b.interior().iter())
         // Equal values (and NaN in both) differ by 0; NaN in one of them by
         // infinity, which `f64::max` would otherwise drop.
-        .map(|(x, y)| stagger_runtime::compare::value_difference(*x, *y))
+        .map(|(x, y)| stagger_app::analysis::compare::value_difference(*x, *y))
         .fold(0.0, f64::max)
 }
 

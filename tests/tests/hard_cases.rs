@@ -2,7 +2,7 @@
 //! drives it.
 //!
 //! - The time-step limits the runtime derives from the model file
-//!   (`stagger_runtime::limits`) agree with the closed forms of the fracture
+//!   (`stagger_app::run::limits`) agree with the closed forms of the fracture
 //!   model's elastic, diffusive and reaction terms.
 //! - For each limit (elastic waves and phase-field diffusion in the fracture
 //!   model, a stiff reaction term in Allen-Cahn): at 0.9x the predicted limit the
@@ -11,12 +11,12 @@
 //! - An over-loaded crack, a 45-degree initial crack, and a phase field started
 //!   outside [0, 1] either finish finite or stop with a clear message.
 
-use stagger_runtime::checkpoint::Provenance;
-use stagger_runtime::cli::stability_gate;
-use stagger_runtime::limits::{self, Limit};
-use stagger_runtime::output::read_npy;
-use stagger_runtime::runner::{RunOptions, Summary, run};
-use stagger_runtime::scene::{Scene, Setup};
+use stagger_app::cli::stability_gate;
+use stagger_app::io::output::read_npy;
+use stagger_app::run::checkpoint::Provenance;
+use stagger_app::run::limits::{self, Limit};
+use stagger_app::run::{RunOptions, Summary, run};
+use stagger_app::scene::{Scene, Setup};
 use stagger_runtime::{Model, ModelInfo};
 use stagger_tests::{allen_cahn, fracture};
 

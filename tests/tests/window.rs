@@ -2,7 +2,7 @@
 //! place, loses only the column that leaves, and fills the entering column with a
 //! copy of its neighbour.
 
-use stagger_runtime::window::{Fill, shift_left};
+use stagger_app::run::window::{Fill, shift_left};
 use stagger_runtime::{Grid, Model};
 use stagger_tests::harness::{Rng, randomize};
 use stagger_tests::*;

@@ -1,4 +1,9 @@
-//! The stagger runtime: what generated kernels run on.
+//! The stagger runtime: the kernel contract, what generated kernels run on.
+//!
+//! It depends on neither the compiler (`stagger-dsl`) nor the application
+//! (`stagger-app`): a crate that compiles its own model files with
+//! `stagger_macros::model!` needs this crate and nothing else of stagger's at run
+//! time.
 //!
 //! - [`Field`]: one scalar component on the staggered grid, stored with a halo;
 //! - [`Model`]: the trait a model compiled by `stagger_macros::model!` implements,
@@ -27,18 +32,3 @@ pub use traction::FreeSides;
 /// Re-exported for generated code, so a model crate needs no direct dependency.
 pub use ndarray;
 pub use rayon;
-pub mod checkpoint;
-pub mod cli;
-pub mod compare;
-pub mod expression;
-pub mod limits;
-pub mod output;
-pub mod path;
-pub mod plots;
-pub mod runner;
-pub mod scene;
-pub mod subnormal;
-pub mod suite;
-pub mod svg;
-pub mod tip;
-pub mod window;

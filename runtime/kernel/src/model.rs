@@ -11,14 +11,14 @@ use std::sync::Arc;
 use crate::boundary::Boundaries;
 use crate::boundary::RowFills;
 
-/// What a slot holds.
+/// What a slot (one scalar array) holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SlotKind {
-    /// Part of the evolved state.
+    /// A component of an evolved field.
     State,
-    /// Velocity of a second-order field.
+    /// A component of the velocity of a second-order field.
     Velocity,
-    /// Prescribed by the scene.
+    /// A component of an input (prescribed by the scene).
     Input,
 }
 

@@ -5,14 +5,16 @@
 //! expression, a rule for a field the model does not have) is reported with the
 //! scene file's line, column and a caret.
 
-use crate::boundary::{Boundaries, Rule, Side};
-use crate::expression::PointExpr;
-use crate::grid::Grid;
-use crate::model::{Model, ModelInfo, SlotKind};
-use crate::real::Real;
+pub mod expression;
+
+use crate::scene::expression::PointExpr;
 use serde::Deserialize;
 use stagger_dsl::diagnostic::{Diagnostic, Diagnostics, ErrorKind};
 use stagger_dsl::span::{SourceFile, Span};
+use stagger_runtime::boundary::{Boundaries, Rule, Side};
+use stagger_runtime::grid::Grid;
+use stagger_runtime::model::{Model, ModelInfo, SlotKind};
+use stagger_runtime::real::Real;
 use std::collections::BTreeMap;
 use toml::Spanned;
 
@@ -106,7 +108,7 @@ pub struct WindowSpec {
     pub every: u64,
     /// How the new right-hand column of a displacement is filled: `copy` (of the
     /// column next to it) or `extrapolate` (that column plus the step between the
-    /// two before it); see [`crate::window::Fill`].
+    /// two before it); see [`crate::run::window::Fill`].
     #[serde(default = "default_fill")]
     pub fill: String,
 }
@@ -818,7 +820,7 @@ impl Scene {
             if w.every == 0 {
                 errors.push(self.whole("window.every must be at least one step", "[window]"));
             }
-            if crate::window::Fill::parse(&w.fill).is_none() {
+            if crate::run::window::Fill::parse(&w.fill).is_none() {
                 errors.push(self.whole(
                     &format!("window.fill is `copy` or `extrapolate`, not `{}`", w.fill),
                     "[window]",
@@ -1088,7 +1090,7 @@ impl Scene {
         for (name, [lo, hi]) in &self.spec.time.band {
             let outside = info
                 .slot_index(name.get_ref())
-                .and_then(|k| crate::time_loop::outside_band(&*model, k, *lo, *hi));
+                .and_then(|k| stagger_runtime::time_loop::outside_band(&*model, k, *lo, *hi));
             if let Some((i, j, v)) = outside {
                 errors.push(
                     Diagnostic::new(
@@ -1128,7 +1130,7 @@ impl Scene {
                     .enumerate()
                     .any(|(s, slot)| slot.field == *field && rules[s][k] == Rule::Free);
             }
-            model.set_free_sides(t, crate::traction::FreeSides(sides));
+            model.set_free_sides(t, stagger_runtime::traction::FreeSides(sides));
         }
         let mut boundaries = Boundaries::new(rules);
         boundaries.capture(&*model);

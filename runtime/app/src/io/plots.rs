@@ -2,10 +2,10 @@
 //! browser or any SVG viewer shows them, no font needed on the machine):
 //! `tip_x.svg` (tip x against t) and `tip_path.svg` (the path, y against x, at
 //! equal scale on both axes); and scatter figures as PNG ([`pareto_png`]), whose
-//! text uses the DejaVu Sans font shipped in `runtime/assets/` (its licence
+//! text uses the DejaVu Sans font shipped in `runtime/app/assets/` (its licence
 //! beside it), so they draw the same on a machine without fonts.
 
-use crate::tip::Tip;
+use crate::analysis::tip::Tip;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -90,7 +90,7 @@ pub fn tip_plots(dir: &Path, title: &str, track: &[(f64, Tip)], ny: usize) -> st
 
 /// The shipped font, registered with plotters once.
 fn register_font() {
-    static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+    static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // A font that does not load leaves plotters without text: the figure is
@@ -166,7 +166,7 @@ pub fn pareto_png(
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    crate::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
+    crate::io::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }
 
 /// The colour of `v` on a viridis-like map from `lo` (dark violet) to `hi`
@@ -238,5 +238,5 @@ pub fn field_png(
         }
         root.present().map_err(err)?;
     }
-    crate::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
+    crate::io::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }

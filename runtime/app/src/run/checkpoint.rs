@@ -18,10 +18,10 @@
 //! lengths and the checksum; [`latest`] falls back to the previous checkpoint when
 //! the newest one is damaged.
 
-use crate::model::Model;
-use crate::real::Real;
-use crate::tip::Tip;
+use crate::analysis::tip::Tip;
 use serde::{Deserialize, Serialize};
+use stagger_runtime::model::Model;
+use stagger_runtime::real::Real;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

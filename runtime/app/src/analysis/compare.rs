@@ -15,7 +15,7 @@
 //! and window shift. The tip records are reported, not judged: they follow from
 //! the arrays.
 
-use crate::checkpoint::{self, Checkpoint};
+use crate::run::checkpoint::{self, Checkpoint};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -167,7 +167,10 @@ fn array_diff(slot: &str, shape: (usize, usize), a: &[f64], b: &[f64]) -> ArrayD
     }
 }
 
-fn tip_diff(a: &[(f64, crate::tip::Tip)], b: &[(f64, crate::tip::Tip)]) -> TipDiff {
+fn tip_diff(
+    a: &[(f64, crate::analysis::tip::Tip)],
+    b: &[(f64, crate::analysis::tip::Tip)],
+) -> TipDiff {
     let mut d = TipDiff {
         common: 0,
         max_dx: 0.0,
@@ -311,8 +314,8 @@ impl Comparison {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::checkpoint::{ArrayHeader, Header, Provenance};
-    use crate::tip::Tip;
+    use crate::analysis::tip::Tip;
+    use crate::run::checkpoint::{ArrayHeader, Header, Provenance};
 
     fn point(data: Vec<Vec<f64>>, track: Vec<(f64, f64)>) -> Checkpoint {
         Checkpoint {

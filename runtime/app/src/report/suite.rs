@@ -21,8 +21,8 @@
 //! tip in at least a tenth of the samples after it started moving; `other`
 //! otherwise.
 
-use crate::output::{read_npy, write_png};
-use crate::svg::{Plot, Series};
+use crate::io::output::{read_npy, write_png};
+use crate::io::svg::{Plot, Series};
 use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -37,7 +37,7 @@ pub struct Suite {
     #[serde(default)]
     pub pictures: Vec<f64>,
     /// `speed` (chapter 3: crack speed and shape) or `path` (chapter 4: the path's
-    /// regime, onset, wavelength and amplitude, see [`crate::path`]).
+    /// regime, onset, wavelength and amplitude, see [`crate::analysis::path`]).
     #[serde(default = "default_measure")]
     pub measure: String,
     /// `--set` edits applied to every case before the command line's.
@@ -225,7 +225,7 @@ pub fn shape(track: &[(f64, f64, f64, usize)], x_edge: f64) -> &'static str {
 /// Writes `table.md`, `tip_x.svg` and downscaled pictures for finished cases.
 pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Result<String, String> {
     if suite.measure == "path" {
-        return crate::path::report(suite, out, results, command);
+        return crate::analysis::path::report(suite, out, results, command);
     }
     std::fs::create_dir_all(results)
         .map_err(|e| format!("cannot create {}: {e}", results.display()))?;

@@ -19,11 +19,11 @@
 //! that grows with the energy is stiffest). The constraints of an update (hold,
 //! clamp, irreversible) are ignored: the limit is that of the equation itself.
 
-use crate::model::Model;
-use crate::real::Real;
 use ndarray::{Array2, s};
 use stagger_dsl::interp::{Interpreter, Shape};
 use stagger_dsl::stencil::Program;
+use stagger_runtime::model::Model;
+use stagger_runtime::real::Real;
 
 /// Interior points per side of a patch.
 pub const PATCH: usize = 24;

@@ -4,17 +4,22 @@
 //! that blows up or is stopped still leaves its tip record and snapshots; the
 //! summary says how it ended.
 
-use crate::checkpoint::{self, Checkpoint, Provenance, State};
-use crate::grid::Location;
-use crate::model::ModelInfo;
-use crate::output::{VTI_PARTS, VtkArray, write_npy, write_pvd, write_vti};
-use crate::real::Real;
+pub mod checkpoint;
+pub mod limits;
+pub mod subnormal;
+pub mod window;
+
+use crate::analysis::tip::{SpeedFit, Tip, energy_peak, find_tip, fit_speed};
+use crate::io::output::{VTI_PARTS, VtkArray, write_npy, write_pvd, write_vti};
+use crate::run::window::shift_left;
 use crate::scene::{Scene, Setup};
-use crate::time_loop::{check_band, check_finite};
-use crate::tip::{SpeedFit, Tip, energy_peak, find_tip, fit_speed};
-use crate::window::shift_left;
+use checkpoint::{Checkpoint, Provenance, State};
 use ndarray::Array2;
 use serde::Serialize;
+use stagger_runtime::grid::Location;
+use stagger_runtime::model::ModelInfo;
+use stagger_runtime::real::Real;
+use stagger_runtime::time_loop::{check_band, check_finite};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -74,7 +79,7 @@ pub struct Summary {
     pub cell_updates_per_second: f64,
     /// Threads of the rayon pool the step ran on.
     pub threads: usize,
-    /// Whether subnormal numbers were flushed to zero ([`crate::subnormal`]).
+    /// Whether subnormal numbers were flushed to zero ([`crate::run::subnormal`]).
     pub flush_subnormals: bool,
     /// The crack speed of [`Summary::speed_fit`], if a fit was possible.
     pub crack_speed: Option<f64>,
@@ -315,7 +320,7 @@ fn vtk_values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<(Location
 fn write_snapshot_vti(
     dir: &Path,
     ts: f64,
-    grid: crate::grid::Grid,
+    grid: stagger_runtime::grid::Grid,
     arrays: &[(String, Location, Array2<f64>)],
 ) -> Result<(), RunFailure> {
     let (nx, ny, dx, dy) = (grid.nx, grid.ny, grid.dx, grid.dy);
@@ -507,12 +512,12 @@ pub fn run<T: Real>(
                     .derived
                     .iter()
                     .find(|d| Some(d.name) == ts.energy.as_deref())
-                    .map_or(crate::grid::Location::Cell, |d| d.location);
+                    .map_or(stagger_runtime::grid::Location::Cell, |d| d.location);
                 let (ox, oy) = loc.offset();
                 let (ny, nx) = e.dim();
                 for ((j, i), v) in e.indexed_iter_mut() {
                     let beyond = |k: usize, n, half, low, high| {
-                        crate::traction::FreeSides::beyond(k as isize, n, half, low, high)
+                        stagger_runtime::traction::FreeSides::beyond(k as isize, n, half, low, high)
                     };
                     if beyond(i, nx, ox != 0.0, free[0], free[1])
                         || beyond(j, ny, oy != 0.0, free[2], free[3])
@@ -566,7 +571,7 @@ pub fn run<T: Real>(
                         };
                         let p = rec.out.join(format!("{}_t{}.png", file_stem(name), ts));
                         let title = format!("{name} at t = {ts}  ({})", scene.file.name);
-                        crate::plots::field_png(&p, a.view(), lo, hi, &title)
+                        crate::io::plots::field_png(&p, a.view(), lo, hi, &title)
                             .map_err(|e| io_fail("a picture", &p, e))?;
                     }
                 }
@@ -597,8 +602,8 @@ pub fn run<T: Real>(
     let window = spec.window.clone();
     let fill = window
         .as_ref()
-        .and_then(|w| crate::window::Fill::parse(&w.fill))
-        .unwrap_or(crate::window::Fill::Copy);
+        .and_then(|w| crate::run::window::Fill::parse(&w.fill))
+        .unwrap_or(crate::run::window::Fill::Copy);
     let header = |step: u64, shifts: u64, step_seconds: f64, rec: &Recorder, track: usize| {
         checkpoint::Header {
             model: info.name.to_string(),
@@ -786,7 +791,7 @@ pub fn run<T: Real>(
             0.0
         },
         threads: rayon::current_num_threads(),
-        flush_subnormals: crate::subnormal::flushing(),
+        flush_subnormals: crate::run::subnormal::flushing(),
         crack_speed: fit.map(|f| f.speed),
         window_shifts: shifts,
         speed_fit: fit,
@@ -797,7 +802,7 @@ pub fn run<T: Real>(
     let title = Path::new(&scene.file.name)
         .file_stem()
         .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-    if let Err(e) = crate::plots::tip_plots(&opts.out, &title, &rec.track, grid.ny) {
+    if let Err(e) = crate::io::plots::tip_plots(&opts.out, &title, &rec.track, grid.ny) {
         // A plot that cannot be drawn costs nothing computed: say so and go on.
         eprintln!("warning: the tip plots could not be drawn: {e}");
     }
@@ -846,7 +851,7 @@ mod tests {
     fn each_location_goes_to_its_vtk_part_with_its_origin() {
         let dir = std::env::temp_dir().join(format!("stagger-vti-parts-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let grid = crate::grid::Grid::new(4, 3, 0.5, 0.25);
+        let grid = stagger_runtime::grid::Grid::new(4, 3, 0.5, 0.25);
         let arrays = vec![
             (
                 "phi".to_string(),
@@ -876,7 +881,7 @@ mod tests {
             ),
         ];
         write_snapshot_vti(&dir, 1.5, grid, &arrays).unwrap();
-        crate::output::write_pvd(&dir).unwrap();
+        crate::io::output::write_pvd(&dir).unwrap();
         let read =
             |stem: &str| std::fs::read_to_string(dir.join(format!("{stem}_t1.5.vti"))).unwrap();
         let main = read("fields");
@@ -897,14 +902,14 @@ mod tests {
                 "{stem}: {text}"
             );
             assert!(text.contains(origin), "{stem}: {text}");
-            let points = crate::output::vti_section(&text, "PointData");
+            let points = crate::io::output::vti_section(&text, "PointData");
             assert!(
                 points.contains(&format!(r#"Name="{name}""#)),
                 "{stem}: {text}"
             );
         }
         let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
-        for (part, stem) in crate::output::VTI_PARTS.iter().enumerate() {
+        for (part, stem) in crate::io::output::VTI_PARTS.iter().enumerate() {
             assert!(
                 pvd.contains(&format!(r#"part="{part}" file="{stem}_t1.5.vti""#)),
                 "{pvd}"

@@ -1,11 +1,11 @@
 //! The command line every model binary shares: `run`, `check`, `describe`.
 
-use crate::Grid;
-use crate::model::{Model, ModelInfo};
-use crate::real::Real;
-use crate::runner::{RunOptions, run};
+use crate::run::{RunOptions, run};
 use crate::scene::{Scene, Setup};
 use clap::{Parser, Subcommand};
+use stagger_runtime::Grid;
+use stagger_runtime::model::{Model, ModelInfo};
+use stagger_runtime::real::Real;
 use std::path::PathBuf;
 
 /// A model the binary can run.
@@ -221,7 +221,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                 eprintln!("error: {e}");
                 return 2;
             }
-            let s = match crate::suite::Suite::load(&suite) {
+            let s = match crate::report::suite::Suite::load(&suite) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -239,8 +239,10 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let base = suite.parent().unwrap_or(std::path::Path::new("."));
             let mut failed = 0;
             for case in &s.cases {
-                let dir = out.join(crate::suite::case_dir(case));
-                if reuse && crate::suite::read_case(&dir).is_ok_and(|m| m.status != "blew_up") {
+                let dir = out.join(crate::report::suite::case_dir(case));
+                if reuse
+                    && crate::report::suite::read_case(&dir).is_ok_and(|m| m.status != "blew_up")
+                {
                     eprintln!("{}: reusing {}", case.label, dir.display());
                     continue;
                 }
@@ -310,8 +312,8 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let mut failed = 0;
             for v in &values {
                 let dir = out.join(format!("{name}_{v}"));
-                let done =
-                    reuse && crate::suite::read_case(&dir).is_ok_and(|m| m.status == "finished");
+                let done = reuse
+                    && crate::report::suite::read_case(&dir).is_ok_and(|m| m.status == "finished");
                 if !done {
                     let mut all = sets.clone();
                     all.push((name.clone(), *v));
@@ -320,9 +322,9 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                         failed += 1;
                     }
                 }
-                rows.push(crate::path::scan_row(&name, *v, &dir));
+                rows.push(crate::analysis::path::scan_row(&name, *v, &dir));
             }
-            let table = crate::path::scan_table(&rows);
+            let table = crate::analysis::path::scan_table(&rows);
             print!("{table}");
             if let Err(e) = std::fs::create_dir_all(&out) {
                 eprintln!("error: cannot create {}: {e}", out.display());
@@ -339,7 +341,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             out,
             results,
         } => {
-            let s = match crate::suite::Suite::load(&suite) {
+            let s = match crate::report::suite::Suite::load(&suite) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -400,7 +402,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             }
             let mut read = Vec::new();
             for path in [&a, &b] {
-                match crate::compare::load(path) {
+                match crate::analysis::compare::load(path) {
                     Ok((c, skipped)) => {
                         for s in skipped {
                             eprintln!("warning: {s}");
@@ -413,7 +415,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
             let Ok([a, b]) = <[_; 2]>::try_from(read) else {
                 return 2;
             };
-            let c = crate::compare::compare(a, b);
+            let c = crate::analysis::compare::compare(a, b);
             print!("{}", c.report(max_rel));
             if c.agrees(max_rel) { 0 } else { 1 }
         }
@@ -437,7 +439,7 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
 }
 
 /// The time-step limits derived from the model file at the scene's initial
-/// state ([`crate::limits`]), one line per field, and a refusal (rendered against
+/// state ([`crate::run::limits`]), one line per field, and a refusal (rendered against
 /// the scene's `dt`) if the time step is past one of them and `force` is off.
 pub fn stability_gate<T: Real>(
     scene: &Scene,
@@ -445,7 +447,7 @@ pub fn stability_gate<T: Real>(
     force: bool,
 ) -> Result<Vec<String>, String> {
     let info = setup.model.info();
-    let prog = crate::limits::program(info.source, info.source_path)
+    let prog = crate::run::limits::program(info.source, info.source_path)
         .map_err(|e| format!("error: the model's own source does not compile:\n{e}"))?;
     setup.boundaries.apply(&mut *setup.model);
     // The parameters as the first step has them: a scheduled one at t = 0, not
@@ -454,13 +456,13 @@ pub fn stability_gate<T: Real>(
     for sc in scene.schedule(info) {
         setup.model.set_param(sc.param, sc.value.eval(&[0.0]));
     }
-    let limits = crate::limits::predict(&*setup.model, &prog, 0.0);
+    let limits = crate::run::limits::predict(&*setup.model, &prog, 0.0);
     for (k, v) in before.into_iter().enumerate() {
         setup.model.set_param(k, v);
     }
     let dt = *scene.spec.time.dt.get_ref();
     let mut notes = Vec::new();
-    let binding = crate::limits::binding(&limits);
+    let binding = crate::run::limits::binding(&limits);
     for l in &binding {
         if l.dt_max.is_finite() {
             notes.push(format!(
@@ -482,7 +484,7 @@ pub fn stability_gate<T: Real>(
     // diffusion coefficient or modulus), which blows up, or a state that breaks
     // faster than a step where a clamp holds it: said, not refused. (The
     // estimate ignores clamps and holds: it is the equation's.)
-    let growth = |l: &crate::limits::Limit| {
+    let growth = |l: &crate::run::limits::Limit| {
         if l.order == 2 {
             l.eigenvalue * dt * dt
         } else {
@@ -536,7 +538,7 @@ fn gate_then_run<T: Real>(
     mut setup: Setup<T>,
     opts: &RunOptions,
     force: bool,
-) -> Result<Result<crate::runner::Summary, crate::runner::RunFailure>, String> {
+) -> Result<Result<crate::run::Summary, crate::run::RunFailure>, String> {
     if opts.resume.is_none() {
         for n in stability_gate(scene, &mut setup, force)? {
             eprintln!("{n}");
@@ -695,12 +697,12 @@ fn compile_model_file(
 
 /// Writes a suite's report from the runs in `out` and prints it; the exit code.
 fn write_report(
-    suite: &crate::suite::Suite,
+    suite: &crate::report::suite::Suite,
     out: &std::path::Path,
     results: Option<PathBuf>,
 ) -> i32 {
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    match crate::suite::report(
+    match crate::report::suite::report(
         suite,
         out,
         &results.unwrap_or_else(|| out.to_path_buf()),
@@ -736,13 +738,13 @@ fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
 }
 
 /// The worker threads (`threads`, or one per core) and this thread, each with
-/// subnormals flushed to zero when `flush` (see [`crate::subnormal`]).
+/// subnormals flushed to zero when `flush` (see [`crate::run::subnormal`]).
 fn start_threads(threads: Option<usize>, flush: bool) -> Result<(), String> {
     let mut pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0));
     if flush {
-        crate::subnormal::flush_to_zero();
+        crate::run::subnormal::flush_to_zero();
         pool = pool.start_handler(|_| {
-            crate::subnormal::flush_to_zero();
+            crate::run::subnormal::flush_to_zero();
         });
     }
     pool.build_global().map_err(|e| match threads {
@@ -1049,7 +1051,7 @@ fn describe(info: &ModelInfo) {
         println!(
             "  {:<12} @ {:<6} {:?}, halo {}  {}",
             s.name,
-            s.location.name(),
+            s.location.keyword(),
             s.kind,
             s.halo,
             s.doc
@@ -1066,7 +1068,7 @@ fn describe(info: &ModelInfo) {
         println!(
             "  {:<12} @ {}{}",
             d.name,
-            d.location.name(),
+            d.location.keyword(),
             if d.is_energy { " (energy)" } else { "" }
         );
     }
@@ -1131,7 +1133,7 @@ fn run_scene(
         Ok(x) => x,
         Err(code) => return code,
     };
-    let provenance = crate::checkpoint::Provenance {
+    let provenance = crate::run::checkpoint::Provenance {
         scene_name: path.display().to_string(),
         scene_text: scene.file.text.clone(),
         sets: set.to_vec(),
@@ -1152,7 +1154,7 @@ fn resume_run(
     t_end: Option<f64>,
     progress: bool,
 ) -> i32 {
-    let (ckpt, skipped) = match crate::checkpoint::latest(dir) {
+    let (ckpt, skipped) = match crate::run::checkpoint::latest(dir) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: cannot resume: {e}");
@@ -1198,10 +1200,10 @@ fn resume_run(
 fn execute(
     entry: &ModelEntry,
     mut scene: Scene,
-    provenance: crate::checkpoint::Provenance,
+    provenance: crate::run::checkpoint::Provenance,
     out: PathBuf,
     progress: bool,
-    resume: Option<crate::checkpoint::Checkpoint>,
+    resume: Option<crate::run::checkpoint::Checkpoint>,
 ) -> i32 {
     let path = std::path::PathBuf::from(&provenance.scene_name);
     let path = path.as_path();

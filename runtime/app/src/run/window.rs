@@ -2,8 +2,8 @@
 //! one column left, so that a fixed window follows a crack through a long strip.
 //! Inputs stay with the window (the temperature profile is fixed in the lab).
 
-use crate::model::{Model, SlotKind};
-use crate::real::Real;
+use stagger_runtime::model::{Model, SlotKind};
+use stagger_runtime::real::Real;
 
 /// How the column entering on the right is filled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

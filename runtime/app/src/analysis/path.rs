@@ -243,13 +243,13 @@ fn turn_back(track: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
 /// case's regime, onset, wavelength and amplitude beside what the source reports,
 /// and per case the path at equal scale on both axes and stretched in y.
 pub fn report(
-    suite: &crate::suite::Suite,
+    suite: &crate::report::suite::Suite,
     out: &std::path::Path,
     results: &std::path::Path,
     command: &str,
 ) -> Result<String, String> {
-    use crate::suite::{case_dir, picture_row, picture_times, read_case};
-    use crate::svg::{Plot, Series};
+    use crate::io::svg::{Plot, Series};
+    use crate::report::suite::{case_dir, picture_row, picture_times, read_case};
     use std::fmt::Write;
     std::fs::create_dir_all(results)
         .map_err(|e| format!("cannot create {}: {e}", results.display()))?;
@@ -457,7 +457,7 @@ pub fn regime_with_branches(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -
 
 /// One line of a scan: the value, and what its run's path shows (or why not).
 pub fn scan_row(name: &str, value: f64, dir: &std::path::Path) -> String {
-    let m = match crate::suite::read_case(dir) {
+    let m = match crate::report::suite::read_case(dir) {
         Ok(m) => m,
         Err(e) => return format!("| {name} = {value} | not run ({e}) | | | | | |"),
     };

@@ -1,0 +1,2 @@
+//! Reports over several runs: a suite's table against the values it reproduces.
+pub mod suite;

@@ -8,7 +8,8 @@
 //! - [`Field`]: one scalar component on the staggered grid, stored with a halo;
 //! - [`Model`]: the trait a model compiled by `stagger_macros::model!` implements,
 //!   with its static description [`ModelInfo`];
-//! - [`boundary`]: rules that fill halos; [`time_loop`]: stepping with blow-up checks;
+//! - [`halo`]: how a rule fills one field's halo; [`boundary`]: the rules of a
+//!   model's slots, applied to its state; [`time_loop`]: stepping with blow-up checks;
 //! - [`bands`]: the row bands that parallel sweeps split the grid into.
 //!
 //! Generated code refers to this crate as `::stagger_runtime`.
@@ -18,6 +19,7 @@ pub mod bands;
 pub mod boundary;
 pub mod field;
 pub mod grid;
+pub mod halo;
 pub mod model;
 pub mod real;
 pub mod time_loop;

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 #[cfg(doc)]
 use crate::boundary::Boundaries;
-use crate::boundary::RowFills;
+use crate::halo::RowFills;
 
 /// What a slot (one scalar array) holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

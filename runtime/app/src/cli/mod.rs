@@ -322,9 +322,9 @@ pub fn main(models: &[ModelEntry], default_scene: &std::path::Path) -> i32 {
                         failed += 1;
                     }
                 }
-                rows.push(crate::analysis::path::scan_row(&name, *v, &dir));
+                rows.push(crate::report::scan::scan_row(&name, *v, &dir));
             }
-            let table = crate::analysis::path::scan_table(&rows);
+            let table = crate::report::scan::scan_table(&rows);
             print!("{table}");
             if let Err(e) = std::fs::create_dir_all(&out) {
                 eprintln!("error: cannot create {}: {e}", out.display());
@@ -702,7 +702,7 @@ fn write_report(
     results: Option<PathBuf>,
 ) -> i32 {
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    match crate::report::suite::report(
+    match crate::report::write(
         suite,
         out,
         &results.unwrap_or_else(|| out.to_path_buf()),

@@ -232,7 +232,7 @@ fn outcome(
 
 /// The row length and the values of a snapshot, if the run wrote it.
 fn read_npy(path: &Path) -> Option<(usize, Vec<f64>)> {
-    let a = stagger_app::io::output::read_npy(path).ok()?;
+    let a = stagger_app::io::npy::read_npy(path).ok()?;
     Some((a.ncols(), a.iter().copied().collect()))
 }
 

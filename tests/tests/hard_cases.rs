@@ -12,7 +12,7 @@
 //!   outside [0, 1] either finish finite or stop with a clear message.
 
 use stagger_app::cli::stability_gate;
-use stagger_app::io::output::read_npy;
+use stagger_app::io::npy::read_npy;
 use stagger_app::run::checkpoint::Provenance;
 use stagger_app::run::limits::{self, Limit};
 use stagger_app::run::{RunOptions, Summary, run};

@@ -166,7 +166,7 @@ pub fn pareto_png(
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    crate::io::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
+    crate::io::png::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }
 
 /// The colour of `v` on a viridis-like map from `lo` (dark violet) to `hi`
@@ -238,5 +238,5 @@ pub fn field_png(
         }
         root.present().map_err(err)?;
     }
-    crate::io::output::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
+    crate::io::png::write_pixels(path, w, h, png::ColorType::Rgb, &buffer)
 }

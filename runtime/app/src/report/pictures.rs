@@ -2,7 +2,8 @@
 //! picture times, downscaled.
 
 use super::suite::{Case, Suite, case_dir};
-use crate::io::output::{read_npy, write_png};
+use crate::io::npy::read_npy;
+use crate::io::png::write_png;
 use std::path::Path;
 
 /// The case's phase-field snapshots at the suite's picture times, downscaled into

@@ -10,7 +10,8 @@ pub mod subnormal;
 pub mod window;
 
 use crate::analysis::tip::{SpeedFit, Tip, energy_peak, find_tip, fit_speed};
-use crate::io::output::{VTI_PARTS, VtkArray, write_npy, write_pvd, write_vti};
+use crate::io::npy::write_npy;
+use crate::io::vtk::{VTI_PARTS, VtkArray, write_pvd, write_vti};
 use crate::run::window::shift_left;
 use crate::scene::{Scene, Setup};
 use checkpoint::{Checkpoint, Provenance, State};
@@ -881,7 +882,7 @@ mod tests {
             ),
         ];
         write_snapshot_vti(&dir, 1.5, grid, &arrays).unwrap();
-        crate::io::output::write_pvd(&dir).unwrap();
+        crate::io::vtk::write_pvd(&dir).unwrap();
         let read =
             |stem: &str| std::fs::read_to_string(dir.join(format!("{stem}_t1.5.vti"))).unwrap();
         let main = read("fields");
@@ -902,14 +903,14 @@ mod tests {
                 "{stem}: {text}"
             );
             assert!(text.contains(origin), "{stem}: {text}");
-            let points = crate::io::output::vti_section(&text, "PointData");
+            let points = crate::io::vtk::vti_section(&text, "PointData");
             assert!(
                 points.contains(&format!(r#"Name="{name}""#)),
                 "{stem}: {text}"
             );
         }
         let pvd = std::fs::read_to_string(dir.join("fields.pvd")).unwrap();
-        for (part, stem) in crate::io::output::VTI_PARTS.iter().enumerate() {
+        for (part, stem) in crate::io::vtk::VTI_PARTS.iter().enumerate() {
             assert!(
                 pvd.contains(&format!(r#"part="{part}" file="{stem}_t1.5.vti""#)),
                 "{pvd}"

@@ -12,6 +12,10 @@
 //! shape = "straight"                 # reported shape: straight or branched
 //! ```
 //!
+//! `results = "../results/ch3/damped"` names the committed folder that `stagger
+//! reproduce --update-results` writes the report into (by default it goes into the
+//! output folder with the runs).
+//!
 //! `sets = ["switches.damping=true", "initial.f=0.05"]` at the top applies to every
 //! case what `reproduce --set` would (a reading of the source as a suite of its own;
 //! the command line's `--set` come after and win).
@@ -36,6 +40,10 @@ pub struct Suite {
     /// `--set` edits applied to every case before the command line's.
     #[serde(default)]
     pub sets: Vec<String>,
+    /// The committed results folder, relative to the suite file, that
+    /// `reproduce --update-results` writes the report into.
+    #[serde(default)]
+    pub results: Option<PathBuf>,
     /// The `[[case]]` entries, in the order they run.
     #[serde(rename = "case")]
     pub cases: Vec<Case>,

@@ -5,6 +5,7 @@
 //! expression, a rule for a field the model does not have) is reported with the
 //! scene file's line, column and a caret.
 
+pub mod edit;
 pub mod expression;
 
 use crate::scene::expression::PointExpr;

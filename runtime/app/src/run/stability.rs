@@ -1,0 +1,115 @@
+//! The time step against the stability limits, before a run and after it: the
+//! limits derived from the model file at the initial state ([`limits`]), which
+//! refuse a time step past one of them, and the text of `stability.txt`.
+
+use super::limits;
+use crate::scene::{Scene, Setup};
+use stagger_runtime::Real;
+
+/// The heading of the derived limits in `stability.txt`.
+pub const DERIVED: &str = "stability (derived from the model file at the initial state)";
+
+/// The time-step limits derived from the model file at the scene's initial
+/// state ([`crate::run::limits`]), one line per field, and a refusal (rendered against
+/// the scene's `dt`) if the time step is past one of them and `force` is off.
+pub fn gate<T: Real>(
+    scene: &Scene,
+    setup: &mut Setup<T>,
+    force: bool,
+) -> Result<Vec<String>, String> {
+    let info = setup.model.info();
+    let prog = limits::program(info.source, info.source_path)
+        .map_err(|e| format!("error: the model's own source does not compile:\n{e}"))?;
+    setup.boundaries.apply(&mut *setup.model);
+    // The parameters as the first step has them: a scheduled one at t = 0, not
+    // its [params] value (a ramped load starts where the ramp does).
+    let before = setup.model.params();
+    for sc in scene.schedule(info) {
+        setup.model.set_param(sc.param, sc.value.eval(&[0.0]));
+    }
+    let limits = limits::predict(&*setup.model, &prog, 0.0);
+    for (k, v) in before.into_iter().enumerate() {
+        setup.model.set_param(k, v);
+    }
+    let dt = *scene.spec.time.dt.get_ref();
+    let mut notes = Vec::new();
+    let binding = limits::binding(&limits);
+    for l in &binding {
+        if l.dt_max.is_finite() {
+            notes.push(format!(
+                "{DERIVED}: {l}; dt = {dt} is {:.0}% of it",
+                100.0 * dt / l.dt_max
+            ));
+        } else {
+            notes.push(format!(
+                "{DERIVED}: the `{}` update {}: lambda = {:.4e}, {}, which sets no time-step limit",
+                l.field,
+                l.place,
+                l.eigenvalue,
+                if l.eigenvalue > 0.0 { "a growth rate" } else { "neither growth nor decay" }
+            ));
+        }
+    }
+    // A growth rate is physics while a step grows the state by a little. One that
+    // more than doubles it every step is either a wrong sign (a negative
+    // diffusion coefficient or modulus), which blows up, or a state that breaks
+    // faster than a step where a clamp holds it: said, not refused. (The
+    // estimate ignores clamps and holds: it is the equation's.)
+    let growth = |l: &limits::Limit| {
+        if l.order == 2 {
+            l.eigenvalue * dt * dt
+        } else {
+            l.eigenvalue * dt
+        }
+    };
+    if let Some(worst) = limits
+        .iter()
+        .filter(|l| growth(l) > 1.0)
+        .max_by(|a, b| growth(a).total_cmp(&growth(b)))
+    {
+        notes.push(format!(
+            "warning: the `{}` update {} grows: its linearised rate has eigenvalue {:.4e} > 0, which multiplies a perturbation by {:.3e} or more every step of {dt}; unless a clamp or hold stops it, it blows up (a parameter of the wrong sign, such as a negative diffusion coefficient?)",
+            worst.field,
+            worst.place,
+            worst.eigenvalue,
+            1.0 + growth(worst)
+        ));
+    }
+    if let Some(worst) = binding
+        .iter()
+        .filter(|l| !(dt <= l.dt_max))
+        .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
+    {
+        let message = format!(
+            "time step {dt} is past the stability limit {:.4e} of the `{}` update {}",
+            worst.dt_max, worst.field, worst.place
+        );
+        let label = format!(
+            "dt > {:.4e}: the linearised `{}` update has eigenvalue {:.4e}",
+            worst.dt_max, worst.field, worst.eigenvalue
+        );
+        if force {
+            notes.push(format!("warning (--force), running anyway: {message}"));
+        } else {
+            return Err(scene.render_error(
+                scene.spec.time.dt.span(),
+                &message,
+                &label,
+                Some("a smaller time step, or `--force` to run it anyway"),
+            ));
+        }
+    }
+    Ok(notes)
+}
+
+/// The text of `stability.txt`: the lines of [`gate`] (the limits and any
+/// warning), then the model's own report at the largest energy of intact
+/// material the run saw, if it has one.
+pub fn report_text(gate_lines: &[String], model_report: Option<String>) -> String {
+    let mut text: String = gate_lines.iter().map(|l| format!("{l}\n")).collect();
+    if let Some(r) = model_report {
+        text.push_str(&r);
+        text.push('\n');
+    }
+    text
+}

@@ -32,13 +32,6 @@ pub fn entries() -> Vec<ModelEntry> {
             check: None,
             stability: Some(stability::report),
         },
-        ModelEntry {
-            info: &antiplane::INFO,
-            build_f64: antiplane::build::<f64>,
-            build_f32: antiplane::build::<f32>,
-            ir: antiplane::IR,
-            check: None,
-            stability: None,
-        },
+        stagger_app::model_entry!(antiplane),
     ]
 }

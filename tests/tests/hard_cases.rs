@@ -11,10 +11,10 @@
 //! - An over-loaded crack, a 45-degree initial crack, and a phase field started
 //!   outside [0, 1] either finish finite or stop with a clear message.
 
-use stagger_app::run::stability::gate as stability_gate;
 use stagger_app::io::npy::read_npy;
 use stagger_app::run::checkpoint::Provenance;
 use stagger_app::run::limits::{self, Limit};
+use stagger_app::run::stability::gate as stability_gate;
 use stagger_app::run::{RunOptions, Summary, run};
 use stagger_app::scene::{Scene, Setup};
 use stagger_runtime::{Model, ModelInfo};

@@ -73,11 +73,17 @@ fn check_scene(
     let gated = if s.precision_is_f32() {
         s.setup::<f32>(entry.info, entry.build_f32)
             .map_err(|e| e.to_string())
-            .and_then(|mut setup| stability::gate(&s, &mut setup, false))
+            .and_then(|mut setup| {
+                let gate = stability::gate(&s, &mut setup, false)?;
+                Ok(setup.notes.into_iter().chain(gate).collect::<Vec<_>>())
+            })
     } else {
         s.setup::<f64>(entry.info, entry.build_f64)
             .map_err(|e| e.to_string())
-            .and_then(|mut setup| stability::gate(&s, &mut setup, false))
+            .and_then(|mut setup| {
+                let gate = stability::gate(&s, &mut setup, false)?;
+                Ok(setup.notes.into_iter().chain(gate).collect::<Vec<_>>())
+            })
     };
     match gated {
         Ok(more) => {
@@ -137,4 +143,3 @@ pub fn compile_model_file(
     })?;
     Ok((name, compiled))
 }
-

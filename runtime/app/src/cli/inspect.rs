@@ -91,4 +91,3 @@ fn describe(info: &ModelInfo) {
         );
     }
 }
-

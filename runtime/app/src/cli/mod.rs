@@ -169,10 +169,17 @@ enum Command {
     },
 }
 
-
 /// Parses the command line and runs it; `default_scene` runs when no command is
 /// given. Returns the process exit code.
 pub fn main(models: &[ModelEntry], default_scene: &Path) -> i32 {
+    // A closed pipe (`stagger scenes | head`) ends the process as for any other
+    // command-line tool, instead of a panic in `println!`.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of a signal, before any thread of
+    // ours starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let flush = !cli.keep_subnormals;
     let command = cli.command.unwrap_or(Command::Run {

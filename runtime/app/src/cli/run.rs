@@ -88,7 +88,14 @@ pub fn resume_run(models: &[ModelEntry], dir: &Path, t_end: Option<f64>, progres
         ckpt.header.step,
         ckpt.header.time
     );
-    execute(entry, scene, provenance, dir.to_path_buf(), progress, Some(ckpt))
+    execute(
+        entry,
+        scene,
+        provenance,
+        dir.to_path_buf(),
+        progress,
+        Some(ckpt),
+    )
 }
 
 /// The `--set` numbers applied, then the scene's own checks (first: a model's
@@ -188,8 +195,11 @@ fn set_up_and_run<T: Real>(
     let mut setup: Setup<T> = scene
         .setup::<T>(entry.info, build)
         .map_err(|e| (e.to_string(), 1))?;
-    let lines = stability::gate(scene, &mut setup, force || opts.resume.is_some())
-        .map_err(|e| (e, 1))?;
+    for n in &setup.notes {
+        eprintln!("{n}");
+    }
+    let lines =
+        stability::gate(scene, &mut setup, force || opts.resume.is_some()).map_err(|e| (e, 1))?;
     for n in &lines {
         eprintln!("{n}");
     }

@@ -42,4 +42,3 @@ pub fn list_scenes(dir: &std::path::Path) -> i32 {
     }
     0
 }
-

@@ -21,7 +21,9 @@ impl Sets {
     pub fn split(set: Vec<String>) -> Option<Sets> {
         let (edits, plain): (Vec<String>, Vec<String>) =
             set.into_iter().partition(|s| edit::is_scene_key(s));
-        parse_numbers(&plain).ok().map(|numbers| Sets { edits, numbers })
+        parse_numbers(&plain)
+            .ok()
+            .map(|numbers| Sets { edits, numbers })
     }
 
     /// The scene to run: `scene` itself, or with the edits applied, written into

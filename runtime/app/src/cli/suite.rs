@@ -253,4 +253,3 @@ fn parse_vary(text: &str) -> Option<(String, Vec<f64>)> {
     let values = values?;
     (!values.is_empty() && !name.trim().is_empty()).then(|| (name.trim().to_string(), values))
 }
-

@@ -118,8 +118,12 @@ pub fn run<T: Real>(
     if opts.resume.is_none() {
         observer.observe(&setup, 0, 0, &mut rec)?;
     }
-    let ending = time_loop(scene, &mut setup, opts, &timeline, &observer, &mut rec, &mut clock);
-    finish(scene, &setup, opts, &timeline, &rec, &clock, ending, started)
+    let ending = time_loop(
+        scene, &mut setup, opts, &timeline, &observer, &mut rec, &mut clock,
+    );
+    finish(
+        scene, &setup, opts, &timeline, &rec, &clock, ending, started,
+    )
 }
 
 /// What can be known to fail before the first step is refused before anything in

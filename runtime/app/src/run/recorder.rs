@@ -93,11 +93,7 @@ impl Recorder {
                 (true, None) => ",,,".to_string(),
             };
             let extra: String = scheduled.iter().map(|v| format!(",{v}")).collect();
-            writeln!(
-                f,
-                "{t},{},{},{}{energy}{extra}",
-                tip.x, tip.y, tip.branches
-            )?;
+            writeln!(f, "{t},{},{},{}{energy}{extra}", tip.x, tip.y, tip.branches)?;
             f.flush()?;
         }
         Ok(())
@@ -154,7 +150,10 @@ mod tests {
         rec.push(3.8, tip, &[350.0]).unwrap();
         drop(rec);
         let text = std::fs::read_to_string(dir.join("tip.csv")).unwrap();
-        assert_eq!(text, "t,x_tip,y_tip,branches,gamma\n3.8,100.5,197.25,1,350\n");
+        assert_eq!(
+            text,
+            "t,x_tip,y_tip,branches,gamma\n3.8,100.5,197.25,1,350\n"
+        );
         let dir2 = folder("recorder-energy");
         let mut rec = Recorder::new(&dir2, true, true, &[]).unwrap();
         rec.push(1.0, tip, &[]).unwrap();

@@ -46,7 +46,11 @@ pub fn gate<T: Real>(
                 l.field,
                 l.place,
                 l.eigenvalue,
-                if l.eigenvalue > 0.0 { "a growth rate" } else { "neither growth nor decay" }
+                if l.eigenvalue > 0.0 {
+                    "a growth rate"
+                } else {
+                    "neither growth nor decay"
+                }
             ));
         }
     }

@@ -34,7 +34,8 @@ pub fn is_scene_key(set: &str) -> bool {
 /// Applies `edits` (`KEY=VALUE`) to the scene text `text` (named `name` in
 /// messages).
 pub fn apply(name: &str, text: &str, edits: &[String]) -> Result<Edited, String> {
-    let mut doc: toml::Table = toml::from_str(text).map_err(|e| format!("{name}: {}", e.message()))?;
+    let mut doc: toml::Table =
+        toml::from_str(text).map_err(|e| format!("{name}: {}", e.message()))?;
     let mut added = Vec::new();
     for edit in edits {
         let Some((key, raw)) = edit.split_once('=') else {
@@ -103,8 +104,11 @@ pub fn write(
     let dir = out.unwrap_or(Path::new("out"));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let file = dir.join(format!("{stem}.edited.toml"));
-    std::fs::write(&file, format!("# {}\n{}", edited_name(path, edits), edited.text))
-        .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+    std::fs::write(
+        &file,
+        format!("# {}\n{}", edited_name(path, edits), edited.text),
+    )
+    .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     Ok((file, edited.added))
 }
 

@@ -323,6 +323,9 @@ pub struct Setup<T: Real> {
     pub boundaries: Boundaries,
     /// The switch values the model was built with, in declaration order.
     pub switches: Vec<bool>,
+    /// What the setup noticed and left alone (an initial value of a slot these
+    /// switches do not use), one line each.
+    pub notes: Vec<String>,
 }
 
 impl Scene {
@@ -1027,6 +1030,7 @@ impl Scene {
         let constants = self.constants();
         let vars = ["i", "j", "x", "y", "X", "Y"];
         let mut errors = Vec::new();
+        let mut notes = Vec::new();
         for (name, text) in &self.spec.initial {
             let k = info.slot_index(name.get_ref()).expect("checked");
             let expr = match PointExpr::parse(text.get_ref(), &vars, &constants) {
@@ -1038,13 +1042,14 @@ impl Scene {
                 }
             };
             let Some(field) = model.slot_mut(k) else {
-                let d = Diagnostic::new(
-                    ErrorKind::Invalid,
-                    span_of(name),
-                    format!("`{}` is not used by this model with these switches, so it has no initial value", name.get_ref()),
-                )
-                .label("remove it, or turn on the switch that uses it");
-                errors.push(d);
+                // A reading that turns a switch off keeps the scene's other values:
+                // said, not refused.
+                notes.push(format!(
+                    "note: {}: `{}` is not used by `{}` with these switches, so its initial value is not used",
+                    self.file.name,
+                    name.get_ref(),
+                    info.name
+                ));
                 continue;
             };
             let loc = field.location();
@@ -1141,6 +1146,7 @@ impl Scene {
             model,
             boundaries,
             switches,
+            notes,
         })
     }
 }

@@ -8,7 +8,7 @@
 use stagger_dsl::schedule::Strategy;
 
 fn plan(path: &str, strategy: Strategy) -> Vec<(String, Option<usize>)> {
-    let file = format!("{}/../models/{path}", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&file).unwrap();
     let c = stagger_dsl::compile(path, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
     let kept = stagger_dsl::codegen::in_place_slots(&c.program, &c.schedule);
@@ -30,7 +30,7 @@ fn kept(slots: &[(String, Option<usize>)], name: &str) -> Option<usize> {
 /// `dT` and `f` are never written.
 #[test]
 fn fracture_keeps_old_rows_only_for_phi() {
-    let slots = plan("fracture.pf", Strategy::Fused);
+    let slots = plan("models/fracture.pf", Strategy::Fused);
     for u in ["u.x", "u.y", "v.x", "v.y"] {
         assert_eq!(kept(&slots, u), Some(0), "{u}");
     }
@@ -43,7 +43,10 @@ fn fracture_keeps_old_rows_only_for_phi() {
 /// there: two rows kept; `v` is still read at the point only.
 #[test]
 fn the_recompute_schedule_keeps_the_rows_its_update_reads_below() {
-    for model in ["fracture.pf", "small/elastic_wave.pf"] {
+    for model in [
+        "models/fracture.pf",
+        "tests/fixtures/models/elastic_wave.pf",
+    ] {
         let slots = plan(model, Strategy::Recompute);
         assert_eq!(kept(&slots, "u.x"), Some(2), "{model}");
         assert_eq!(kept(&slots, "v.x"), Some(0), "{model}");
@@ -52,6 +55,6 @@ fn the_recompute_schedule_keeps_the_rows_its_update_reads_below() {
 
 #[test]
 fn a_diffusion_update_keeps_the_row_below_and_its_own() {
-    let slots = plan("small/diffusion.pf", Strategy::Fused);
+    let slots = plan("tests/fixtures/models/diffusion.pf", Strategy::Fused);
     assert!(slots.iter().all(|(_, k)| *k == Some(2)), "{slots:?}");
 }

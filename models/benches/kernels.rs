@@ -11,10 +11,10 @@ use stagger_models::{fracture, fracture_recompute, handwritten};
 use stagger_runtime::{Model, Real};
 use std::hint::black_box;
 
-const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
-
 fn setup<T: Real>(build: fn(stagger_runtime::Grid, &[bool]) -> Box<dyn Model<T>>) -> Setup<T> {
-    let scene = Scene::parse("ch3_eta20.toml", SCENE).unwrap();
+    // The chapter-3 scene without the damping: the step the peers implement.
+    let text = stagger_tests::scenes::edited("ch3_eta20.toml", &["switches.damping=false"]);
+    let scene = Scene::parse("ch3_eta20.toml", &text).unwrap();
     let mut s = scene.setup::<T>(&fracture::INFO, build).unwrap();
     // Past the start-up hold, so every kernel does all its work.
     s.model

@@ -27,14 +27,19 @@ use stagger_runtime::{Model, Real};
 use std::hint::black_box;
 use std::time::Instant;
 
-const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
-
 type Build<T> = fn(stagger_runtime::Grid, &[bool]) -> Box<dyn Model<T>>;
 
+/// The chapter-3 scene on `nx x ny` cells, without the damping: the step the
+/// peers implement.
 fn scene(nx: usize, ny: usize) -> Scene {
-    let text = SCENE
-        .replace("nx = 800", &format!("nx = {nx}"))
-        .replace("ny = 400", &format!("ny = {ny}"));
+    let text = stagger_tests::scenes::edited(
+        "ch3_eta20.toml",
+        &[
+            "switches.damping=false",
+            &format!("grid.nx={nx}"),
+            &format!("grid.ny={ny}"),
+        ],
+    );
     Scene::parse("bench.toml", &text).unwrap()
 }
 

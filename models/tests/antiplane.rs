@@ -9,17 +9,17 @@
 mod common;
 
 use common::{run_ok, summary, tmp};
+use stagger_tests::scenes;
 
 /// Runs the strip at `delta` to t = 20; the final tip (x, y) and the crack speed.
 fn strip(delta: f64) -> (f64, f64, Option<f64>) {
     let dir = tmp(&format!("mode3-{delta}"));
-    let text = include_str!("../scenes/mode3_strip.toml")
-        .replace("nx = 400", "nx = 200")
-        .replace("ny = 100", "ny = 50")
-        .replace("tip_x_beyond = 390", "tip_x_beyond = 190");
-    assert!(text.contains("nx = 200") && text.contains("ny = 50"));
-    let scene = dir.join("strip.toml");
-    std::fs::write(&scene, text).unwrap();
+    let scene = scenes::write_edited(
+        &dir,
+        "strip.toml",
+        "mode3_strip.toml",
+        &["grid.nx=200", "grid.ny=50", "stop.tip_x_beyond=190"],
+    );
     let out = dir.join("out");
     run_ok(
         &scene,

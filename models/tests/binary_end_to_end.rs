@@ -4,27 +4,27 @@
 mod common;
 
 use common::{param, run_ok, stagger, summary, tmp};
+use stagger_tests::scenes;
 use std::path::PathBuf;
 
+/// The chapter-3 scene on a 160 x 80 grid at eta = 8, to t = 14, with VTK output.
 fn short_scene(dir: &std::path::Path) -> PathBuf {
-    let text = include_str!("../scenes/ch3_eta20.toml")
-        .replace("nx = 800", "nx = 160")
-        .replace("ny = 400", "ny = 80")
-        .replace("eta = 20", "eta = 8")
-        .replace("t_hold = 5.0", "t_hold = 1.0")
-        .replace("t_end = 320", "t_end = 14")
-        .replace(
-            "snapshots = [1, 50, 100, 150, 200, 250, 300]",
-            "snapshots = [1, 14]",
-        )
-        .replace("tip_x_beyond = 790", "tip_x_beyond = 150")
-        .replace(
-            "png = [\"phi\"]",
-            "png = [\"phi\"]\nvtk = [\"phi\", \"u.x\", \"E_el\"]",
-        );
-    let path = dir.join("short.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    scenes::write_edited_adding(
+        dir,
+        "short.toml",
+        "ch3_eta20.toml",
+        &[
+            "grid.nx=160",
+            "grid.ny=80",
+            "constants.eta=8",
+            "params.t_hold=1.0",
+            "time.t_end=14",
+            "output.snapshots=[1, 14]",
+            "stop.tip_x_beyond=150",
+            r#"output.vtk=["phi", "u.x", "E_el"]"#,
+        ],
+        &["output.vtk"],
+    )
 }
 
 #[test]
@@ -34,20 +34,18 @@ fn a_short_chapter_3_run_writes_outputs_with_an_advancing_crack() {
     let out = dir.join("out");
     run_ok(&scene, &out, &["--threads", "2"]);
 
-    // tip.csv: a header, then t, x_tip, y_tip, branches per output interval (the
-    // energy columns stay empty: this scene does not ask for them)
+    // tip.csv: a header, then t, x_tip, y_tip, branches per output interval (no
+    // energy columns: this scene does not ask for them), every cell a number
     let tip = std::fs::read_to_string(out.join("tip.csv")).unwrap();
     let mut lines = tip.lines();
-    assert_eq!(
-        lines.next(),
-        Some("t,x_tip,y_tip,branches,x_energy,y_energy,energy")
-    );
+    assert_eq!(lines.next(), Some("t,x_tip,y_tip,branches"));
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            assert!(l.ends_with(",,,"), "energy columns of `{l}` are not empty");
-            l.split(',').take(4).map(|v| v.parse().unwrap()).collect()
-        })
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
+    // the times as written: 1, 2, 3, not 2.9999999999999996
+    for (k, l) in tip.lines().skip(1).enumerate() {
+        assert!(l.starts_with(&format!("{},", k)), "{l}");
+    }
     assert!(rows.len() >= 10, "only {} tip samples", rows.len());
     assert!(
         rows.iter()
@@ -192,16 +190,11 @@ fn a_suite_applies_its_sets_and_the_command_line_wins() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// `stagger check` on the chapter-3 scene with one edit: it must fail, and its
-/// message must contain every one of `needles`.
-fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {
+/// `stagger check` on the chapter-3 scene with `edits` (the keys of `adds` new to
+/// it): it must fail, and its message must contain every one of `needles`.
+fn check_refuses(file: &str, edits: &[&str], adds: &[&str], needles: &[&str]) {
     let dir = tmp(&format!("e2e-{file}"));
-    let path = dir.join(file);
-    std::fs::write(
-        &path,
-        include_str!("../scenes/ch3_eta20.toml").replace(from, to),
-    )
-    .unwrap();
+    let path = scenes::write_edited_adding(&dir, file, "ch3_eta20.toml", edits, adds);
     let out = stagger(&["check", path.to_str().unwrap()]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(!out.status.success(), "{file} was accepted");
@@ -215,8 +208,8 @@ fn check_refuses(file: &str, from: &str, to: &str, needles: &[&str]) {
 fn a_time_step_past_the_stability_limit_is_refused_with_a_location() {
     check_refuses(
         "too_big.toml",
-        "dt = 0.002",
-        "dt = 0.05",
+        &["time.dt=0.05"],
+        &[],
         &["too_big.toml:", "past the stability limit"],
     );
 }
@@ -228,10 +221,13 @@ fn the_stability_check_reads_a_scheduled_parameter_at_the_start() {
     let dir = tmp("e2e-scheduled-D");
     // D = 8 is past the nine-point diffusion limit 3 dx^2 / (8 D) at dt = 0.002.
     let scene = |name: &str, schedule: &str| {
-        let path = dir.join(name);
-        let text = include_str!("../scenes/ch3_eta20.toml").replace("D = 1.0", "D = 8.0")
-            + &format!("\n[schedule]\nD = \"{schedule}\"\n");
-        std::fs::write(&path, text).unwrap();
+        let path = scenes::write_edited_adding(
+            &dir,
+            name,
+            "ch3_eta20.toml",
+            &["params.D=8.0", &format!("schedule.D={schedule}")],
+            &["schedule.D"],
+        );
         stagger(&["check", path.to_str().unwrap()])
     };
     let ok = scene("overridden.toml", "1 + 0 t");
@@ -253,8 +249,8 @@ fn the_stability_check_reads_a_scheduled_parameter_at_the_start() {
 fn a_misspelt_parameter_is_reported_at_its_line_with_a_caret() {
     check_refuses(
         "typo.toml",
-        "Ec = 1.0",
-        "Ecc = 1.0",
+        &["params.Ecc=1.0"],
+        &["params.Ecc"],
         &["unknown parameter `Ecc`", "^", "typo.toml:"],
     );
 }
@@ -263,8 +259,8 @@ fn a_misspelt_parameter_is_reported_at_its_line_with_a_caret() {
 fn an_end_time_that_is_not_finite_is_refused() {
     check_refuses(
         "forever.toml",
-        "t_end = 320",
-        "t_end = inf",
+        &["time.t_end=inf"],
+        &[],
         &["t_end must be a finite time"],
     );
 }
@@ -273,8 +269,8 @@ fn an_end_time_that_is_not_finite_is_refused() {
 fn free_is_refused_for_a_field_without_a_stress() {
     check_refuses(
         "free_phi.toml",
-        "phi = { left = \"mirror_even@cell\", right = \"zero_flux\", bottom = \"zero_flux\", top = \"zero_flux\" }",
-        "phi = \"free\"",
+        &["boundary.phi=free"],
+        &[],
         &["`phi` is `free`", "no stress", "`u`"],
     );
 }
@@ -286,30 +282,22 @@ fn free_is_refused_for_a_field_without_a_stress() {
 #[test]
 fn a_short_chapter_4_run_moves_the_window_and_records_gamma() {
     let dir = tmp("e2e-ch4");
-    let text = include_str!("../scenes/ch4_gamma350.toml")
-        .replace("nx = 400", "nx = 120")
-        .replace("ny = 201", "ny = 61")
-        .replace("width = 200", "width = 60")
-        .replace("x_front = 200", "x_front = 60")
-        .replace("t_end = 1800", "t_end = 20")
-        .replace("t_hold = 60.0", "t_hold = 5.0")
-        .replace("every = 2000", "every = 1000")
-        .replace("alpha = 0.25", "alpha = 0.1")
-        .replace("snapshots = [100, 500, 1000, 1800]", "snapshots = [20]");
-    // Every edit must have taken: a scene change that defeats one would make this
-    // test run the full scene.
-    for must in [
-        "nx = 120",
-        "ny = 61",
-        "t_end = 20\n",
-        "every = 1000",
-        "snapshots = [20]",
-        "alpha = 0.1",
-    ] {
-        assert!(text.contains(must), "the shortened scene lacks `{must}`");
-    }
-    let scene = dir.join("ch4_short.toml");
-    std::fs::write(&scene, text).unwrap();
+    let scene = scenes::write_edited(
+        &dir,
+        "ch4_short.toml",
+        "ch4_gamma350.toml",
+        &[
+            "grid.nx=120",
+            "grid.ny=61",
+            "constants.width=60",
+            "constants.x_front=60",
+            "time.t_end=20",
+            "params.t_hold=5.0",
+            "window.every=1000",
+            "params.alpha=0.1",
+            "output.snapshots=[20]",
+        ],
+    );
     let out = dir.join("out");
     run_ok(&scene, &out, &[]);
     let summary = summary(&out);

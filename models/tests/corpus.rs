@@ -1,28 +1,15 @@
-//! The corpus of bad inputs under `tests/corpus/`: every bad model file and every
-//! bad scene file is refused by `stagger check` with a non-zero exit code, no
-//! panic, and a message that names the file and line; the whole message is a
-//! snapshot (`<name>.expected` beside the file). Run with `UPDATE_SNAPSHOTS=1` to
-//! rewrite the snapshots after an intended change, and read the diff.
+//! The bad inputs under `tests/fixtures/bad_models/` and `bad_scenes/`: every bad
+//! model file and every bad scene file is refused by `stagger check` with a
+//! non-zero exit code, no panic, and a message that names the file and line; the
+//! whole message is a snapshot (`<name>.expected` beside the file, compared by
+//! `stagger_tests::snapshot`).
 
-use std::path::{Path, PathBuf};
+use stagger_tests::snapshot;
+use std::path::PathBuf;
 use std::process::Command;
-
-fn corpus(kind: &str, ext: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests/corpus")
-        .join(kind);
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == ext))
-        .collect();
-    v.sort();
-    v
-}
 
 /// Checks every file; returns the names whose message differs from its snapshot.
 fn check_all(files: &[PathBuf]) -> Vec<String> {
-    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
     let mut differ = Vec::new();
     for path in files {
         let name = path.file_name().unwrap().to_str().unwrap();
@@ -49,15 +36,9 @@ fn check_all(files: &[PathBuf]) -> Vec<String> {
                 .is_some_and(|l| l.parse::<usize>().is_ok())
         });
         assert!(located, "{name}: the message names no line:\n{err}");
-        let snapshot = path.with_extension("expected");
-        if update {
-            std::fs::write(&snapshot, &err).unwrap();
-        } else {
-            let want = std::fs::read_to_string(&snapshot).unwrap_or_default();
-            if want != err {
-                eprintln!("--- {name}: expected\n{want}--- got\n{err}");
-                differ.push(name.to_string());
-            }
+        if let Err(e) = snapshot::check(&path.with_extension("expected"), &err) {
+            eprintln!("{name}: {e}\n--- got\n{err}");
+            differ.push(name.to_string());
         }
     }
     differ
@@ -65,7 +46,7 @@ fn check_all(files: &[PathBuf]) -> Vec<String> {
 
 #[test]
 fn every_bad_model_file_is_refused_with_a_located_message() {
-    let files = corpus("models", "pf");
+    let files = snapshot::files("bad_models", "pf");
     assert!(files.len() >= 25, "only {} bad model files", files.len());
     let differ = check_all(&files);
     assert!(differ.is_empty(), "messages changed: {differ:?}");
@@ -73,7 +54,7 @@ fn every_bad_model_file_is_refused_with_a_located_message() {
 
 #[test]
 fn every_bad_scene_file_is_refused_with_a_located_message() {
-    let files = corpus("scenes", "toml");
+    let files = snapshot::files("bad_scenes", "toml");
     assert!(files.len() >= 15, "only {} bad scene files", files.len());
     let differ = check_all(&files);
     assert!(differ.is_empty(), "messages changed: {differ:?}");
@@ -83,10 +64,11 @@ fn every_bad_scene_file_is_refused_with_a_located_message() {
 /// they were made from check clean, so each refusal is the mistake's.
 #[test]
 fn the_bases_of_the_corpus_are_accepted() {
-    for (kind, file) in [("models", "base.pf.txt"), ("scenes", "base.toml.txt")] {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../tests/corpus")
-            .join(kind);
+    for (kind, file) in [
+        ("bad_models", "base.pf.txt"),
+        ("bad_scenes", "base.toml.txt"),
+    ] {
+        let dir = snapshot::fixtures().join(kind);
         let tmp =
             std::env::temp_dir().join(format!("stagger-corpus-{}-{file}", std::process::id()));
         std::fs::copy(dir.join(file), &tmp.with_extension("")).unwrap();

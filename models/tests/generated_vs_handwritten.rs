@@ -12,8 +12,7 @@
 
 use stagger_app::scene::{Scene, Setup};
 use stagger_models::{fracture, handwritten};
-
-const SCENE: &str = include_str!("../scenes/ch3_eta20.toml");
+use stagger_tests::scenes;
 
 /// Largest difference between two models' interiors of a field, relative to the
 /// largest value of the first.
@@ -43,30 +42,33 @@ fn reduced(shear_as_printed: bool) -> Scene {
 /// [`reduced`], with the five-point Laplacian on cells 0.2 x 0.25 when
 /// `five_point_on_oblong_cells`.
 fn reduced_with(shear_as_printed: bool, five_point_on_oblong_cells: bool) -> Scene {
-    let mut switch = format!("bounded = true\nshear_as_printed = {shear_as_printed}");
-    if five_point_on_oblong_cells {
-        switch.push_str("\nfive_point = true");
+    let mut edits: Vec<String> = [
+        "switches.damping=false",
+        "grid.nx=200",
+        "grid.ny=100",
+        "constants.eta=9",
+        "params.t_hold=1.0",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut adds = vec!["switches.shear_as_printed"];
+    edits.push(format!("switches.shear_as_printed={shear_as_printed}"));
+    if shear_as_printed {
+        edits.extend(["params.M=0.8".into(), "params.kappa=0.9".into()]);
+        adds.extend(["params.M", "params.kappa"]);
     }
-    let readings = if shear_as_printed {
-        "D = 1.0\nM = 0.8\nkappa = 0.9"
-    } else {
-        "D = 1.0"
-    };
-    let text = SCENE
-        .replace("bounded = true", &switch)
-        .replace("D = 1.0", readings)
-        .replace("nx = 800", "nx = 200")
-        .replace("ny = 400", "ny = 100")
-        .replace("eta = 20", "eta = 9")
-        .replace("t_hold = 5.0", "t_hold = 1.0");
-    // Taller cells: the same displacement of the edges is a smaller strain, so
-    // the load rises with dy to keep the crack running.
-    let text = if five_point_on_oblong_cells {
-        text.replace("dy = 0.2", "dy = 0.25")
-            .replace("eta = 9", "eta = 11.25")
-    } else {
-        text
-    };
+    if five_point_on_oblong_cells {
+        // Taller cells: the same displacement of the edges is a smaller strain, so
+        // the load rises with dy to keep the crack running.
+        edits.extend([
+            "switches.five_point=true".into(),
+            "grid.dy=0.25".into(),
+            "constants.eta=11.25".into(),
+        ]);
+        adds.push("switches.five_point");
+    }
+    let edits: Vec<&str> = edits.iter().map(String::as_str).collect();
+    let text = scenes::edited_adding("ch3_eta20.toml", &edits, &adds);
     Scene::parse("reduced.toml", &text).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -192,27 +194,28 @@ fn generated_kernel_matches_the_hand_written_one_with_free_edges() {
 }
 
 fn thermal_comparison(free: bool) {
-    let mut text = SCENE
-        .replace("nx = 800", "nx = 120")
-        .replace("ny = 400", "ny = 60")
-        .replace("eta = 20", "eta = 2")
-        .replace("t_hold = 5.0", "t_hold = 0.5\ngamma = 30\nc_broken = 0.2")
-        .replace(
-            "bounded = true",
-            "bounded = true\nthermal = true\ndamping = true",
-        )
-        .replace(
-            "[initial]",
-            "[initial]\ndT = \"0.01 - 0.01 tanh((nx/2 - i)/12)\"\nf = \"0.01 ((j - ny/2)/ny)^2\"",
-        );
+    let mut edits = vec![
+        "grid.nx=120",
+        "grid.ny=60",
+        "constants.eta=2",
+        "params.t_hold=0.5",
+        "params.gamma=30",
+        "params.c_broken=0.2",
+        "switches.thermal=true",
+        "initial.dT=0.01 - 0.01 tanh((nx/2 - i)/12)",
+        "initial.f=0.01 ((j - ny/2)/ny)^2",
+    ];
+    let mut adds = vec![
+        "params.gamma",
+        "params.c_broken",
+        "switches.thermal",
+        "initial.dT",
+    ];
     if free {
-        let start = text.find("\"u.x\" = {").unwrap();
-        let end = text.find("phi = { left").unwrap();
-        text.replace_range(
-            start..end,
-            "u = { left = \"free\", right = \"free\", bottom = \"free\", top = \"free\" }\n",
-        );
+        edits.extend(["boundary.u.x=free", "boundary.u.y=free"]);
     }
+    let text = scenes::edited_adding("ch3_eta20.toml", &edits, &adds);
+    adds.clear();
     let scene = Scene::parse("thermal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let (mut generated, mut hand) = both(&scene);
     assert_eq!(generated.switches, vec![true, true, true, false, false]);

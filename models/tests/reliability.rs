@@ -8,35 +8,34 @@
 mod common;
 
 use common::{BIN, run_ok, run_quiet, stagger, tmp};
+use stagger_tests::scenes;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The shortened chapter-3 scene of the end-to-end test, with every state array
 /// written at the end and a checkpoint every time unit (500 steps).
-fn scene(dir: &Path, extra: &str) -> PathBuf {
-    let text = include_str!("../scenes/ch3_eta20.toml")
-        .replace("nx = 800", "nx = 160")
-        .replace("ny = 400", "ny = 80")
-        .replace("eta = 20", "eta = 8")
-        .replace("t_hold = 5.0", "t_hold = 1.0")
-        .replace("t_end = 320", "t_end = 12")
-        .replace(
-            "snapshots = [1, 50, 100, 150, 200, 250, 300]",
-            "snapshots = [12]",
-        )
-        .replace("tip_x_beyond = 790", "tip_x_beyond = 150")
-        .replace(
-            "npy = [\"phi\"]",
-            "npy = [\"phi\", \"u.x\", \"u.y\", \"v.x\", \"v.y\"]",
-        );
-    assert!(
-        text.contains("npy = [\"phi\", \"u.x\""),
-        "the scene lists npy outputs"
-    );
-    let path = dir.join("short.toml");
-    std::fs::write(&path, format!("{text}\n[checkpoint]\nevery = 1.0\n{extra}")).unwrap();
-    path
+fn scene(dir: &Path) -> PathBuf {
+    scene_with(dir, &[], &[])
+}
+
+/// [`scene`] with more edits (the keys of `adds` new to the scene).
+fn scene_with(dir: &Path, more: &[&str], adds: &[&str]) -> PathBuf {
+    let mut edits = vec![
+        "grid.nx=160",
+        "grid.ny=80",
+        "constants.eta=8",
+        "params.t_hold=1.0",
+        "time.t_end=12",
+        "output.snapshots=[12]",
+        "stop.tip_x_beyond=150",
+        r#"output.npy=["phi", "u.x", "u.y", "v.x", "v.y"]"#,
+        "checkpoint.every=1.0",
+    ];
+    edits.extend_from_slice(more);
+    let mut added = vec!["checkpoint.every"];
+    added.extend_from_slice(adds);
+    scenes::write_edited_adding(dir, "short.toml", "ch3_eta20.toml", &edits, &added)
 }
 
 fn run(scene: &Path, out: &Path, threads: &str) {
@@ -92,7 +91,7 @@ fn checkpoints(out: &Path) -> Vec<PathBuf> {
 #[test]
 fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
     let dir = tmp("resume");
-    let scene = scene(&dir, "");
+    let scene = scene(&dir);
     let whole = dir.join("whole");
     run(&scene, &whole, "1");
     let reference = results(&whole);
@@ -190,7 +189,7 @@ fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
 #[test]
 fn one_and_two_threads_give_bitwise_equal_results() {
     let dir = tmp("threads");
-    let scene = scene(&dir, "");
+    let scene = scene(&dir);
     let (one, two) = (dir.join("one"), dir.join("two"));
     run(&scene, &one, "1");
     run(&scene, &two, "2");
@@ -230,16 +229,19 @@ fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_sta
     // bound 0 <= phi <= 1: once released at t_hold = 1 the phase field runs away
     // (left alone it is NaN by step 550). Checked every 5 steps, it leaves the
     // band [-0.5, 1.5] a few steps after the release, before anything is NaN.
-    let scene = scene(&dir, "").to_str().unwrap().to_string();
-    let text = std::fs::read_to_string(&scene)
-        .unwrap()
-        .replace("eta = 8", "eta = 60")
-        .replace("bounded = true", "bounded = false")
-        .replace(
-            "[time]",
-            "[time]\ncheck_every = 5\nband = { phi = [-0.5, 1.5] }",
-        );
-    std::fs::write(&scene, text).unwrap();
+    let scene = scene_with(
+        &dir,
+        &[
+            "constants.eta=60",
+            "switches.bounded=false",
+            "time.check_every=5",
+            "time.band={ phi = [-0.5, 1.5] }",
+        ],
+        &["time.check_every", "time.band"],
+    )
+    .to_str()
+    .unwrap()
+    .to_string();
     let out = dir.join("out");
     let o = stagger(&["run", &scene, "--out", out.to_str().unwrap(), "--quiet"]);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -286,7 +288,7 @@ fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_sta
 #[test]
 fn a_refused_run_touches_nothing_and_a_new_run_removes_only_outputs() {
     let dir = tmp("keep");
-    let scene = scene(&dir, "");
+    let scene = scene(&dir);
     let out = dir.join("out");
     run(&scene, &out, "2");
     let before = results(&out);

@@ -12,23 +12,22 @@
 
 use stagger_app::scene::{Scene, Setup};
 use stagger_models::fracture;
-
-const SCENE: &str = include_str!("../scenes/ch4_gamma350.toml");
+use stagger_tests::scenes;
 
 /// The chapter-4 scene on a 120 x 61 strip with the thermal strain `alpha` and the
 /// phase field free from the start, so that the thermal shock breaks the plate
 /// within the test.
 fn strip(alpha: f64) -> Setup<f64> {
-    let text = SCENE
-        .replace("nx = 400", "nx = 120")
-        .replace("ny = 201", "ny = 61")
-        .replace("width = 200", "width = 60")
-        .replace("x_front = 200", "x_front = 60")
-        .replace("t_hold = 60.0", "t_hold = 0.0")
-        .replace("alpha = 0.25", &format!("alpha = {alpha:?}"));
-    assert!(
-        text.contains(&format!("alpha = {alpha:?}")) && text.contains("nx = 120"),
-        "the scene edits did not take"
+    let text = scenes::edited(
+        "ch4_gamma350.toml",
+        &[
+            "grid.nx=120",
+            "grid.ny=61",
+            "constants.width=60",
+            "constants.x_front=60",
+            "params.t_hold=0.0",
+            &format!("params.alpha={alpha:?}"),
+        ],
     );
     let scene = Scene::parse("strip.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let mut s = scene

@@ -1,7 +1,7 @@
 //! Fuzzes the model-file front end for a while:
 //! `cargo run --release -p stagger-tests --example fuzz -- SECONDS [SEED]`.
 //! Prints the inputs tried and what they did; writes each failing input to
-//! `out/fuzz/failure_N.pf` (move it to `tests/corpus/fuzz/` once fixed).
+//! `out/fuzz/failure_N.pf` (move it to `tests/fixtures/fuzz/` once fixed).
 
 use std::time::{Duration, Instant};
 

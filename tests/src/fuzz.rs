@@ -82,10 +82,14 @@ pub fn run_one(text: &str) -> Outcome {
     }
 }
 
-/// The seed inputs: every model file under `models/` and the bad-file corpus.
+/// The seed inputs: every model file under `models/` and the fixtures, good and bad.
 pub fn seeds(root: &Path) -> Vec<String> {
     let mut v = Vec::new();
-    for dir in ["models", "models/small", "tests/corpus/models"] {
+    for dir in [
+        "models",
+        "tests/fixtures/models",
+        "tests/fixtures/bad_models",
+    ] {
         let Ok(entries) = std::fs::read_dir(root.join(dir)) else {
             continue;
         };

@@ -2,9 +2,9 @@
 //! harness that runs a generated model beside the reference interpreter.
 
 #![warn(missing_docs)]
-stagger_macros::model!("models/small/diffusion.pf");
-stagger_macros::model!("models/small/allen_cahn.pf");
-stagger_macros::model!("models/small/elastic_wave.pf");
+stagger_macros::model!("tests/fixtures/models/diffusion.pf");
+stagger_macros::model!("tests/fixtures/models/allen_cahn.pf");
+stagger_macros::model!("tests/fixtures/models/elastic_wave.pf");
 stagger_macros::model!("models/fracture.pf");
 stagger_macros::model!(
     "models/fracture.pf",
@@ -12,17 +12,19 @@ stagger_macros::model!(
     module = "fracture_recompute"
 );
 stagger_macros::model!(
-    "models/small/elastic_wave.pf",
+    "tests/fixtures/models/elastic_wave.pf",
     schedule = "recompute",
     module = "elastic_wave_recompute"
 );
 
-stagger_macros::model!("models/small/awkward_names.pf");
-stagger_macros::model!("models/small/prelude_names.pf");
-stagger_macros::model!("models/small/own_items.pf");
-stagger_macros::model!("models/small/stressed_plate.pf");
-stagger_macros::model!("models/small/ring_chains.pf");
+stagger_macros::model!("tests/fixtures/models/awkward_names.pf");
+stagger_macros::model!("tests/fixtures/models/prelude_names.pf");
+stagger_macros::model!("tests/fixtures/models/own_items.pf");
+stagger_macros::model!("tests/fixtures/models/stressed_plate.pf");
+stagger_macros::model!("tests/fixtures/models/ring_chains.pf");
 
 pub mod fuzz;
 pub mod harness;
-stagger_macros::model!("models/small/invariant_calls.pf");
+pub mod scenes;
+pub mod snapshot;
+stagger_macros::model!("tests/fixtures/models/invariant_calls.pf");

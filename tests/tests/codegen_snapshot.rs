@@ -1,14 +1,16 @@
-//! The generated code of a small model, checked in as `tests/snapshots/*.rs.txt`, so
-//! that a change in code generation shows up in review. Run with
-//! `UPDATE_SNAPSHOTS=1` to rewrite after an intended change.
+//! The generated code of the shipped models and of two small ones, checked in
+//! under `tests/fixtures/generated/` (IR and Rust, as `stagger inspect` prints
+//! them), so that a change in code generation shows up in review
+//! (`stagger_tests::snapshot`).
 
 use stagger_dsl::schedule::Strategy;
+use stagger_tests::snapshot;
+use std::path::Path;
 
-fn check(name: &str, model: &str, strategy: Strategy) {
-    let path = format!("{}/../models/small/{model}.pf", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let compiled = stagger_dsl::compile(&format!("{model}.pf"), &text, strategy)
-        .unwrap_or_else(|d| panic!("{d}"));
+fn check(name: &str, model: &Path, strategy: Strategy) {
+    let text = std::fs::read_to_string(model).unwrap();
+    let file = model.file_name().unwrap().to_str().unwrap();
+    let compiled = stagger_dsl::compile(file, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
     let code = stagger_dsl::codegen::pretty(&compiled.rust(None, None)).unwrap();
     let ir = compiled.program.print();
     let rendered = format!(
@@ -18,38 +20,39 @@ fn check(name: &str, model: &str, strategy: Strategy) {
             .collect::<Vec<_>>()
             .join("\n")
     );
-    let snap = format!(
-        "{}/tests/snapshots/{name}.rs.txt",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
-        std::fs::create_dir_all(format!("{}/tests/snapshots", env!("CARGO_MANIFEST_DIR"))).unwrap();
-        std::fs::write(&snap, &rendered).unwrap();
-        return;
-    }
-    let expected = std::fs::read_to_string(&snap)
-        .unwrap_or_else(|_| panic!("no snapshot {snap}; run with UPDATE_SNAPSHOTS=1"));
-    if expected != rendered {
-        let first = expected
-            .lines()
-            .zip(rendered.lines())
-            .position(|(a, b)| a != b)
-            .unwrap_or(0);
-        panic!(
-            "generated code for {model} changed (first difference at line {}):\n- {}\n+ {}\nrerun with UPDATE_SNAPSHOTS=1 if intended",
-            first + 1,
-            expected.lines().nth(first).unwrap_or(""),
-            rendered.lines().nth(first).unwrap_or("")
-        );
-    }
+    let snap = snapshot::fixtures().join(format!("generated/{name}.rs.txt"));
+    snapshot::check(&snap, &rendered).unwrap_or_else(|e| panic!("{e}"));
+}
+
+fn small(model: &str) -> std::path::PathBuf {
+    snapshot::fixtures().join(format!("models/{model}.pf"))
+}
+
+fn shipped(model: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{model}.pf"))
 }
 
 #[test]
 fn diffusion_generated_code_is_unchanged() {
-    check("diffusion", "diffusion", Strategy::Fused);
+    check("diffusion", &small("diffusion"), Strategy::Fused);
 }
 
 #[test]
 fn elastic_wave_generated_code_is_unchanged() {
-    check("elastic_wave", "elastic_wave", Strategy::Fused);
+    check("elastic_wave", &small("elastic_wave"), Strategy::Fused);
+}
+
+#[test]
+fn fracture_generated_code_is_unchanged() {
+    check("fracture", &shipped("fracture"), Strategy::Fused);
+    check(
+        "fracture_recompute",
+        &shipped("fracture"),
+        Strategy::Recompute,
+    );
+}
+
+#[test]
+fn antiplane_generated_code_is_unchanged() {
+    check("antiplane", &shipped("antiplane"), Strategy::Fused);
 }

@@ -1,6 +1,6 @@
 //! The model-file front end under a mutation fuzzer (see `stagger_tests::fuzz`):
 //! a fixed, seeded run of inputs in CI, and every input a longer run ever found
-//! failing (kept in `tests/corpus/fuzz/`) as a regression test.
+//! failing (kept in `tests/fixtures/fuzz/`) as a regression test.
 
 use stagger_tests::fuzz::{Outcome, fuzz, run_one, seeds};
 use std::path::Path;
@@ -30,16 +30,11 @@ fn a_seeded_fuzz_run_finds_no_panic_and_no_invalid_generated_code() {
 
 #[test]
 fn inputs_that_once_failed_are_handled() {
-    let dir = root().join("tests/corpus/fuzz");
-    let mut n = 0;
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "pf") {
-            let text = String::from_utf8_lossy(&std::fs::read(&p).unwrap()).into_owned();
-            let o = run_one(&text);
-            assert!(!matches!(o, Outcome::Failed(_)), "{}: {o:?}", p.display());
-            n += 1;
-        }
+    let files = stagger_tests::snapshot::files("fuzz", "pf");
+    for p in &files {
+        let text = String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
+        let o = run_one(&text);
+        assert!(!matches!(o, Outcome::Failed(_)), "{}: {o:?}", p.display());
     }
-    eprintln!("{n} earlier failures, all handled");
+    eprintln!("{} earlier failures, all handled", files.len());
 }

@@ -18,6 +18,7 @@ use stagger_app::run::stability::gate as stability_gate;
 use stagger_app::run::{RunOptions, Summary, run};
 use stagger_app::scene::{Scene, Setup};
 use stagger_runtime::{Model, ModelInfo};
+use stagger_tests::scenes;
 use stagger_tests::{allen_cahn, fracture};
 
 type Build = fn(stagger_runtime::Grid, &[bool]) -> Box<dyn Model<f64>>;
@@ -65,7 +66,7 @@ impl Case {
     }
 
     fn scene(&self, dt: f64) -> Scene {
-        let text = self.text.replace("DT", &format!("{dt:e}"));
+        let text = scenes::edit_text("hard.toml", &self.text, &[&format!("time.dt={dt:e}")], &[]);
         let s = Scene::parse("hard.toml", &text).unwrap_or_else(|e| panic!("{e}"));
         s.check(self.info).unwrap_or_else(|e| panic!("{e}"));
         s
@@ -142,10 +143,10 @@ impl Case {
     }
 }
 
-/// A 48 x 48 plate with a notch, held at its edges, pulled apart by `eta`.
-fn plate(params: &str, extra: &str) -> String {
-    format!(
-        r#"
+/// A 48 x 48 plate with a notch, held at its edges, pulled apart by `eta`, with
+/// `edits` as `--set` makes them (the keys of `adds` new to it).
+fn plate(edits: &[&str], adds: &[&str]) -> String {
+    let base = r#"
 model = "fracture"
 [grid]
 nx = 48
@@ -153,13 +154,20 @@ ny = 48
 dx = 0.2
 dy = 0.2
 [time]
-dt = DT
-t_end = T_END
+dt = 0.002
+t_end = 1
 check_every = 10
 [constants]
 eta = 2
+[switches]
+bounded = false
+five_point = false
 [params]
-{params}
+lambda = 1.0
+mu = 1.0
+D = 1.0
+t_hold = 0.0
+phi_heal = 0.0
 [initial]
 "u.y" = "(j - ny/2) / ny * eta"
 phi = "1 - exp(-((j - ny/2 + 0.5)^2)^2 / 4) * (1 + tanh((nx/4 - i)/2)) / 2"
@@ -170,9 +178,8 @@ phi = "zero_flux"
 every = 1000
 [checkpoint]
 every = 0
-{extra}
-"#
-    )
+"#;
+    scenes::edit_text("plate.toml", base, edits, adds)
 }
 
 fn relative(a: f64, b: f64) -> f64 {
@@ -183,7 +190,7 @@ fn relative(a: f64, b: f64) -> f64 {
 fn derived_limits_agree_with_the_closed_forms() {
     // Elastic waves: dt <= dx / c_p, c_p = sqrt(lambda + 2 mu); phi held so the
     // patch is intact material (g = 1).
-    let c = Case::fracture(plate("lambda = 2.0\nmu = 1.0\nD = 1.0", "").replace("T_END", "1"));
+    let c = Case::fracture(plate(&["params.lambda=2.0"], &[]));
     let u = c.binding("u");
     let closed = 0.2 / (2.0f64 + 2.0).sqrt();
     // The patch's Dirichlet restriction lowers the largest eigenvalue by about
@@ -210,13 +217,10 @@ fn derived_limits_agree_with_the_closed_forms() {
         "{phi}: closed form lambda = {lambda}"
     );
     // The same with the five-point Laplacian (`five_point`): -8 D / dx^2.
-    let c5 = Case::fracture(
-        plate(
-            "lambda = 2.0\nmu = 1.0\nD = 1.0",
-            "[switches]\nfive_point = true",
-        )
-        .replace("T_END", "1"),
-    );
+    let c5 = Case::fracture(plate(
+        &["params.lambda=2.0", "switches.five_point=true"],
+        &[],
+    ));
     let phi5 = c5
         .limits()
         .into_iter()
@@ -235,15 +239,16 @@ fn elastic_limit_holds_at_0_9_and_is_caught_at_1_1() {
     // The fastest mode on the staggered grid alternates along one axis; it is
     // seeded at 1e-6 so that growth shows within the run. The band on u.y (whose
     // load is at most 1) catches it.
-    let c = Case::fracture(
-        plate("D = 0.001\nt_hold = 1e9", "")
-            .replace(r#""u.y" ="#, "\"u.x\" = \"1e-6 * (-1)^i\"\n\"u.y\" =")
-            .replace(
-                "check_every = 10",
-                "check_every = 10\nband = { \"u.y\" = [-100.0, 100.0] }",
-            )
-            .replace("T_END", "40"),
-    );
+    let c = Case::fracture(plate(
+        &[
+            "params.D=0.001",
+            "params.t_hold=1e9",
+            "initial.u.x=1e-6 * (-1)^i",
+            r#"time.band={ "u.y" = [-100.0, 100.0] }"#,
+            "time.t_end=40",
+        ],
+        &["initial.u.x", "time.band"],
+    ));
     let limit = c.binding("u");
     let phi = c.binding("phi");
     assert!(phi.dt_max > 2.0 * limit.dt_max, "{phi} against {limit}");
@@ -273,23 +278,19 @@ fn diffusion_limit_holds_at_0_9_and_is_caught_at_1_1() {
     // Soft material (slow waves), no load: the phase field's own limit binds.
     // The nine-point Laplacian's fastest mode, the checkerboard, is seeded at
     // 1e-3 and measured at the end.
-    let c = Case::fracture(
-        plate("lambda = 0.001\nmu = 0.001\nD = 1.0", "")
-            .replace(
-                "(1 + tanh((nx/4 - i)/2)) / 2\"",
-                "(1 + tanh((nx/4 - i)/2)) / 2 - 1e-3 * (-1)^(i + j)\"",
-            )
-            .replace(
-                "check_every = 10",
-                "check_every = 10\nband = { phi = [-1.0, 2.0] }",
-            )
-            .replace("eta = 2", "eta = 0")
-            .replace(
-                "every = 1000",
-                "every = 1000\nsnapshots = [5]\nnpy = [\"phi\"]",
-            )
-            .replace("T_END", "5"),
-    );
+    let c = Case::fracture(plate(
+        &[
+            "params.lambda=0.001",
+            "params.mu=0.001",
+            "initial.phi=1 - exp(-((j - ny/2 + 0.5)^2)^2 / 4) * (1 + tanh((nx/4 - i)/2)) / 2 - 1e-3 * (-1)^(i + j)",
+            "time.band={ phi = [-1.0, 2.0] }",
+            "constants.eta=0",
+            "output.snapshots=[5]",
+            r#"output.npy=["phi"]"#,
+            "time.t_end=5",
+        ],
+        &["time.band", "output.snapshots", "output.npy"],
+    ));
     let limit = c.binding("phi");
     let (gate, _) = c.run(1.1 * limit.dt_max, false, "diff11");
     let e = gate.expect_err("refused at 1.1x");
@@ -319,7 +320,7 @@ ny = 32
 dx = 1.0
 dy = 1.0
 [time]
-dt = DT
+dt = 0.001
 t_end = 0.5
 check_every = 10
 [params]
@@ -369,11 +370,15 @@ every = 0
 #[test]
 fn an_over_loaded_bounded_crack_stays_finite() {
     // Three times the branching load of chapter 3, phi kept in [0, 1].
-    let c = Case::fracture(
-        plate("t_hold = 0.5", "[switches]\nbounded = true")
-            .replace("eta = 2", "eta = 60")
-            .replace("T_END", "20"),
-    );
+    let c = Case::fracture(plate(
+        &[
+            "params.t_hold=0.5",
+            "switches.bounded=true",
+            "constants.eta=60",
+            "time.t_end=20",
+        ],
+        &[],
+    ));
     let (gate, run) = c.run(0.002, false, "overload");
     assert!(gate.is_ok(), "{gate:?}");
     let s = run.unwrap().unwrap_or_else(|e| panic!("{e}"));
@@ -383,16 +388,16 @@ fn an_over_loaded_bounded_crack_stays_finite() {
 #[test]
 fn a_45_degree_crack_runs_finite() {
     // The notch along the diagonal i = j from the lower left corner.
-    let c = Case::fracture(
-        plate("t_hold = 0.5", "[switches]\nbounded = true")
-            .replace(
-                r#"phi = "1 - exp(-((j - ny/2 + 0.5)^2)^2 / 4) * (1 + tanh((nx/4 - i)/2)) / 2""#,
-                r#"phi = "1 - exp(-((i - j) / 1.4142)^4 / 4) * (1 + tanh((nx/3 - (i + j) / 1.4142)/2)) / 2""#,
-            )
-            .replace("eta = 2", "eta = 8")
-            .replace("T_END", "10"),
-    );
-    assert!(c.text.contains("(i - j)"));
+    let c = Case::fracture(plate(
+        &[
+            "params.t_hold=0.5",
+            "switches.bounded=true",
+            "initial.phi=1 - exp(-((i - j) / 1.4142)^4 / 4) * (1 + tanh((nx/3 - (i + j) / 1.4142)/2)) / 2",
+            "constants.eta=8",
+            "time.t_end=10",
+        ],
+        &[],
+    ));
     let (gate, run) = c.run(0.002, false, "diag");
     assert!(gate.is_ok(), "{gate:?}");
     let s = run.unwrap().unwrap_or_else(|e| panic!("{e}"));
@@ -406,23 +411,18 @@ fn a_phase_field_started_outside_0_1_is_pulled_back_or_caught() {
     // stay at -0.3): the double well pulls both back towards its minima. The band [-0.35, 1.35] (just outside
     // the start) would catch a runaway at any check; the end state is inside
     // [-0.05, 1.05].
-    let c = Case::fracture(
-        plate("t_hold = 0\nphi_heal = -1", "")
-            .replace(
-                r#"phi = "1 - exp(-((j - ny/2 + 0.5)^2)^2 / 4) * (1 + tanh((nx/4 - i)/2)) / 2""#,
-                r#"phi = "1.3 - 1.6 * step(i - nx/2)""#,
-            )
-            .replace(
-                "check_every = 10",
-                "check_every = 10\nband = { phi = [-0.35, 1.35] }",
-            )
-            .replace("eta = 2", "eta = 0")
-            .replace(
-                "every = 1000",
-                "every = 1000\nsnapshots = [10]\nnpy = [\"phi\"]",
-            )
-            .replace("T_END", "10"),
-    );
+    let c = Case::fracture(plate(
+        &[
+            "params.phi_heal=-1",
+            "initial.phi=1.3 - 1.6 * step(i - nx/2)",
+            "time.band={ phi = [-0.35, 1.35] }",
+            "constants.eta=0",
+            "output.snapshots=[10]",
+            r#"output.npy=["phi"]"#,
+            "time.t_end=10",
+        ],
+        &["time.band", "output.snapshots", "output.npy"],
+    ));
     let (gate, run) = c.run_keeping(0.002, "outside");
     assert!(gate.is_ok(), "{gate:?}");
     let (s, dir) = run.unwrap();

@@ -1,9 +1,10 @@
 //! Every class of bad model file gives a message with file, line, column and a
-//! caret. The rendered text of each is a snapshot under `tests/errors/`; run with
-//! `UPDATE_SNAPSHOTS=1` to rewrite them after an intended change.
+//! caret, and the error kind of its class. The rendered text of each is a
+//! snapshot under `tests/fixtures/errors/` (`stagger_tests::snapshot`).
 
 use stagger_dsl::diagnostic::ErrorKind;
 use stagger_dsl::schedule::Strategy;
+use stagger_tests::snapshot;
 
 const HEADER: &str = "model m\ngrid spacing dx, dy\nparam mu = 1\nswitch thermal\n\
 field u: vector @ vertex, order 2, velocity v\nfield phi: scalar @ cell, order 1\ninput dT: scalar @ cell if thermal\n\
@@ -181,10 +182,11 @@ fn cases() -> Vec<(&'static str, ErrorKind, String)> {
 
 #[test]
 fn every_error_class_renders_with_line_column_and_caret() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/errors");
-    let update = std::env::var_os("UPDATE_SNAPSHOTS").is_some();
+    let dir = snapshot::fixtures().join("errors");
     let mut failures = Vec::new();
-    for (name, kind, text) in cases() {
+    let cases = cases();
+    assert!(!cases.is_empty());
+    for (name, kind, text) in cases {
         let result = stagger_dsl::compile(&format!("{name}.pf"), &text, Strategy::Fused);
         let Err(d) = result else {
             failures.push(format!("{name}: compiled without error"));
@@ -200,20 +202,8 @@ fn every_error_class_renders_with_line_column_and_caret() {
             "{name}: no location in\n{rendered}"
         );
         assert!(rendered.contains('^'), "{name}: no caret in\n{rendered}");
-        let path = format!("{dir}/{name}.txt");
-        if update {
-            std::fs::create_dir_all(dir).unwrap();
-            std::fs::write(&path, &rendered).unwrap();
-        } else {
-            match std::fs::read_to_string(&path) {
-                Ok(expected) if expected == rendered => {}
-                Ok(expected) => failures.push(format!(
-                    "{name}: rendering changed\n--- expected\n{expected}--- got\n{rendered}"
-                )),
-                Err(_) => failures.push(format!(
-                    "{name}: no snapshot at {path}; run with UPDATE_SNAPSHOTS=1"
-                )),
-            }
+        if let Err(e) = snapshot::check(&dir.join(format!("{name}.txt")), &rendered) {
+            failures.push(format!("{name}: {e}\n--- got\n{rendered}"));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -1,0 +1,204 @@
+//! Calls: the operators of the staggered grid (`ddx`, `grad`, `div`, `sym_grad`,
+//! `lap5`, `lap9`, `avg`, `tr`, `dot`, `vec`) and the pointwise functions.
+
+use super::*;
+
+impl Expander<'_> {
+    pub(super) fn call(
+        &mut self,
+        name: &ast::Ident,
+        primes: u32,
+        args: &[Expr],
+        span: Span,
+    ) -> Result<Value, ()> {
+        let user_fn = match self.names.get(&name.name) {
+            Some((Symbol::Fn(k), _)) => Some(*k),
+            _ => None,
+        };
+        let arity = if let Some(k) = user_fn {
+            self.fn_decls[k].params.len()
+        } else {
+            // The scalar functions' arities are `Func`'s, so a builtin added there
+            // can be called.
+            match name.name.as_str() {
+                "dot" | "pow" | "vec" => 2,
+                "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg" => 1,
+                other if let Some(f) = Func::from_name(other) => f.arity(),
+                _ => {
+                    let d = match self.names.get(&name.name) {
+                        Some((sym, _)) => Diagnostic::new(
+                            ErrorKind::Role,
+                            name.span,
+                            format!("`{}` is {}, not a function", name.name, sym.describe()),
+                        )
+                        .label("called here")
+                        .help("to multiply, put a space or `*` before the parenthesis"),
+                        None => self.unknown(name, "function"),
+                    };
+                    self.error(d);
+                    return Err(());
+                }
+            }
+        };
+        if args.len() != arity {
+            let d = Diagnostic::new(
+                ErrorKind::Arity,
+                span,
+                format!(
+                    "`{}` takes {arity} argument{}, but {} were given",
+                    name.name,
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            )
+            .label("wrong number of arguments");
+            self.error(d);
+            return Err(());
+        }
+        if primes > 0 && !(user_fn.is_some() && arity == 1) {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                name.span,
+                format!("`{}` cannot be primed", name.name),
+            )
+            .label("primes differentiate one-argument functions declared with `fn`");
+            self.error(d);
+            return Err(());
+        }
+        let mut values = Vec::new();
+        let mut failed = false;
+        for a in args {
+            match self.expand(a) {
+                Ok(v) => values.push(v),
+                Err(()) => failed = true,
+            }
+        }
+        if failed {
+            return Err(());
+        }
+        if let Some(k) = user_fn {
+            for (v, a) in values.iter().zip(args) {
+                self.expect_rank(v, &[Rank::Scalar], a, &format!("`{}`", name.name))?;
+            }
+            let body = self.fn_body(k)?;
+            let mut body = body;
+            for _ in 0..primes {
+                let lets = self.module.let_values();
+                let mut dd = Differentiator::new(&mut self.module.arena, &lets);
+                body = match dd.diff(body, Var::Arg(0)) {
+                    Ok(b) => b,
+                    Err(d) => {
+                        self.error(d);
+                        return Err(());
+                    }
+                };
+            }
+            let actual: Vec<SymId> = values.iter().map(|v| v.comps[0]).collect();
+            let value = substitute(&mut self.module.arena, body, &|leaf| match leaf {
+                SymLeaf::Arg(i) => Some(actual[*i as usize]),
+                _ => None,
+            });
+            let id = apply(&mut self.module.arena, k as u32, primes, actual, value);
+            return Ok(Value::scalar(id));
+        }
+        let v = &values[0];
+        let arena = &mut self.module.arena;
+        let componentwise = |arena: &mut SymArena, op: Spatial, v: &Value| Value {
+            rank: v.rank,
+            comps: v.comps.iter().map(|&c| spatial(arena, op, c)).collect(),
+        };
+        match name.name.as_str() {
+            "ddx" => Ok(componentwise(arena, Spatial::Diff(0), v)),
+            "ddy" => Ok(componentwise(arena, Spatial::Diff(1), v)),
+            "lap5" => Ok(componentwise(arena, Spatial::Lap5, v)),
+            "lap9" => Ok(componentwise(arena, Spatial::Lap9, v)),
+            "avg" => Ok(componentwise(arena, Spatial::Avg, v)),
+            "grad" => {
+                self.expect_rank(v, &[Rank::Scalar], &args[0], "grad")?;
+                let arena = &mut self.module.arena;
+                let c = v.comps[0];
+                Ok(Value {
+                    rank: Rank::Vector,
+                    comps: vec![
+                        spatial(arena, Spatial::Diff(0), c),
+                        spatial(arena, Spatial::Diff(1), c),
+                    ],
+                })
+            }
+            "div" => {
+                self.expect_rank(v, &[Rank::Vector, Rank::SymTensor], &args[0], "div")?;
+                let arena = &mut self.module.arena;
+                let dx = |a: &mut SymArena, c| spatial(a, Spatial::Diff(0), c);
+                let dy = |a: &mut SymArena, c| spatial(a, Spatial::Diff(1), c);
+                if v.rank == Rank::Vector {
+                    let x = dx(arena, v.comps[0]);
+                    let y = dy(arena, v.comps[1]);
+                    Ok(Value::scalar(arena.add(x, y)))
+                } else {
+                    // (div T)_i = d_j T_ij
+                    let (txx, txy, tyy) = (v.comps[0], v.comps[1], v.comps[2]);
+                    let a1 = dx(arena, txx);
+                    let a2 = dy(arena, txy);
+                    let b1 = dx(arena, txy);
+                    let b2 = dy(arena, tyy);
+                    let x = arena.add(a1, a2);
+                    let y = arena.add(b1, b2);
+                    Ok(Value {
+                        rank: Rank::Vector,
+                        comps: vec![x, y],
+                    })
+                }
+            }
+            "sym_grad" => {
+                self.expect_rank(v, &[Rank::Vector], &args[0], "sym_grad")?;
+                let arena = &mut self.module.arena;
+                let (ux, uy) = (v.comps[0], v.comps[1]);
+                let xx = spatial(arena, Spatial::Diff(0), ux);
+                let yy = spatial(arena, Spatial::Diff(1), uy);
+                let uxy = spatial(arena, Spatial::Diff(1), ux);
+                let uyx = spatial(arena, Spatial::Diff(0), uy);
+                let s = arena.add(uxy, uyx);
+                let half = arena.num(0.5);
+                let xy = arena.mul(half, s);
+                Ok(Value {
+                    rank: Rank::SymTensor,
+                    comps: vec![xx, xy, yy],
+                })
+            }
+            "tr" => {
+                self.expect_rank(v, &[Rank::SymTensor], &args[0], "tr")?;
+                let arena = &mut self.module.arena;
+                Ok(Value::scalar(arena.add(v.comps[0], v.comps[2])))
+            }
+            "vec" => {
+                // vec(a, b): the vector with components a (x) and b (y).
+                self.expect_rank(&values[0], &[Rank::Scalar], &args[0], "vec")?;
+                self.expect_rank(&values[1], &[Rank::Scalar], &args[1], "vec")?;
+                Ok(Value {
+                    rank: Rank::Vector,
+                    comps: vec![values[0].comps[0], values[1].comps[0]],
+                })
+            }
+            "dot" => {
+                self.expect_rank(&values[0], &[Rank::Vector], &args[0], "dot")?;
+                self.expect_rank(&values[1], &[Rank::Vector], &args[1], "dot")?;
+                let arena = &mut self.module.arena;
+                let x = arena.mul(values[0].comps[0], values[1].comps[0]);
+                let y = arena.mul(values[0].comps[1], values[1].comps[1]);
+                Ok(Value::scalar(arena.add(x, y)))
+            }
+            other => {
+                for (v, a) in values.iter().zip(args) {
+                    self.expect_rank(v, &[Rank::Scalar], a, &format!("`{other}`"))?;
+                }
+                let arena = &mut self.module.arena;
+                let ids: Vec<SymId> = values.iter().map(|v| v.comps[0]).collect();
+                if other == "pow" {
+                    return Ok(Value::scalar(arena.pow(ids[0], ids[1])));
+                }
+                let f = Func::from_name(other).expect("arity table and Func agree");
+                Ok(Value::scalar(arena.call(f, ids)))
+            }
+        }
+    }
+}

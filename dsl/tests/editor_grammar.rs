@@ -77,9 +77,12 @@ fn every_builtin_function_is_highlighted() {
 fn the_shipped_model_files_use_only_highlighted_keywords() {
     let keywords = pest_keywords();
     let highlighted = alternation("keyword");
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../models");
-    let mut files = vec![format!("{dir}/fracture.pf")];
-    for e in std::fs::read_dir(format!("{dir}/small")).unwrap() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let mut files = vec![
+        format!("{root}/models/fracture.pf"),
+        format!("{root}/models/antiplane.pf"),
+    ];
+    for e in std::fs::read_dir(format!("{root}/tests/fixtures/models")).unwrap() {
         files.push(e.unwrap().path().display().to_string());
     }
     let mut seen = 0;

@@ -1,4 +1,4 @@
-//! How the fused step overwrites each slot in place (`codegen::in_place_slots`):
+//! How the fused step overwrites each slot in place (`Schedule::in_place`):
 //! a slot the update loop reads at its point only, and no stage reads at a row the
 //! update loop has passed, keeps nothing; a slot read around its point or below
 //! the row being updated keeps that many old rows in a ring. Inputs are never
@@ -11,12 +11,11 @@ fn plan(path: &str, strategy: Strategy) -> Vec<(String, Option<usize>)> {
     let file = format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&file).unwrap();
     let c = stagger_dsl::compile(path, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
-    let kept = stagger_dsl::codegen::in_place_slots(&c.program, &c.schedule);
     c.program
         .slots
         .iter()
-        .zip(kept)
-        .map(|(s, k)| (s.name.clone(), k))
+        .zip(&c.schedule.in_place)
+        .map(|(s, k)| (s.name.clone(), k.map(|k| k.kept)))
         .collect()
 }
 

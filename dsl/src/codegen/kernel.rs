@@ -9,11 +9,10 @@
 
 use super::Generics;
 use super::emit::{Context, Emitter, Invariants, RowSlice, Source, in_place_output};
-use super::in_place::Edges;
 use super::liveness::Liveness;
 use super::names::{ModelNames, ident};
 use crate::module::Integrator;
-use crate::schedule::Schedule;
+use crate::schedule::{InPlace, Schedule};
 use crate::stencil::{Constraint, Program};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -363,7 +362,7 @@ pub fn call_args(
     names: &ModelNames,
     f: &RowFn,
     r: &Ident,
-    plan: &[Option<Edges>],
+    plan: &[Option<InPlace>],
     update: bool,
 ) -> Vec<TokenStream> {
     let mut args = Vec::new();
@@ -396,7 +395,7 @@ pub fn call_args(
                 let new = &names.in_place[slot as usize].new;
                 quote! { #new }
             }
-            // Every evolved slot is overwritten in place (`in_place::plan`).
+            // Every evolved slot is overwritten in place (`schedule::in_place`).
             Output::Slot(slot) => {
                 let field = &names.slots[slot as usize];
                 quote! { band.#field.row_mut(#r) }
@@ -454,7 +453,7 @@ pub fn sweep_band(
     stages: &[RowFn],
     update: &RowFn,
     live: &Liveness,
-    plan: &[Option<Edges>],
+    plan: &[Option<InPlace>],
 ) -> TokenStream {
     // Slots overwritten in place that keep old rows: each tick keeps row `j`
     // before the loops run, and the update loop's call splits it off.

@@ -10,7 +10,6 @@
 //! specialisation reads are not allocated.
 
 mod emit;
-mod in_place;
 mod kernel;
 mod liveness;
 pub mod names;
@@ -62,38 +61,6 @@ fn location(loc: crate::ast::Location) -> TokenStream {
     }
 }
 
-/// Per slot: `Some(kept)` for an evolved slot, which the step overwrites in place
-/// keeping its last `kept` old rows in a ring (0: none needed); `None` for inputs
-/// (see `in_place`).
-pub fn in_place_slots(prog: &Program, sched: &Schedule) -> Vec<Option<usize>> {
-    let names = ModelNames::new(prog);
-    let g = generics(&names);
-    let mut inv = Invariants::default();
-    let live = liveness::Liveness::new(prog);
-    let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
-        .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
-        .collect();
-    in_place_plan(prog, sched, &names, &g, &mut inv, &stages)
-        .iter()
-        .map(|e| e.map(|e| e.kept))
-        .collect()
-}
-
-/// The update loop as if every slot had a second array, to see which can be
-/// overwritten in place.
-fn in_place_plan(
-    prog: &Program,
-    sched: &Schedule,
-    names: &ModelNames,
-    g: &Generics,
-    inv: &mut Invariants,
-    stages: &[kernel::RowFn],
-) -> Vec<Option<in_place::Edges>> {
-    let double = vec![false; prog.slots.len()];
-    let dry = kernel::update_row(prog, sched, names, g, inv, &double);
-    in_place::plan(prog, sched, stages, &dry)
-}
-
 /// The generated module. `source_path`, if given, is included with
 /// `include_bytes!` so that Cargo rebuilds when the model file changes.
 pub fn generate(
@@ -109,7 +76,7 @@ pub fn generate(
     let stages: Vec<kernel::RowFn> = (0..sched.stages.len())
         .map(|s| kernel::stage_row(prog, sched, &names, s, &g, &mut inv, &live))
         .collect();
-    let plan = in_place_plan(prog, sched, &names, &g, &mut inv, &stages);
+    let plan = &sched.in_place;
     // Slots read and written by the update loop through one row (nothing kept).
     let direct: Vec<bool> = plan
         .iter()
@@ -142,7 +109,7 @@ pub fn generate(
             holds.push((ui, times));
         }
     }
-    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update, &live, &plan);
+    let sweep = kernel::sweep_band(prog, &names, sched, &g, &stages, &update, &live, plan);
     let invariants = invariants_tokens(prog, &names, &g, &mut inv, &holds);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.name));

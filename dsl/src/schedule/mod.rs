@@ -7,9 +7,10 @@
 //! *update loop* that computes every update at row `j`. Intermediates that are not
 //! buffered are recomputed inline wherever they are read. Everything reads the old
 //! state, so no update waits for another: the step fuses into one sweep whatever the
-//! model (its updates are explicit in time). The code generator overwrites each
-//! slot in place, keeping the old rows that loops read after the update loop has
-//! rewritten them (`codegen::in_place_slots`).
+//! model (its updates are explicit in time). Each slot is overwritten in place,
+//! keeping the old rows that loops read after the update loop has rewritten them
+//! ([`in_place`]: decided here, from the offsets the loops read at, and carried to
+//! the code generator in [`Schedule::in_place`]).
 //!
 //! Strategies: [`Strategy::Recompute`] inlines everything but a stress named by a
 //! `traction` clause (free sides zero its buffered rows);
@@ -20,8 +21,11 @@
 //! the change where fewer values pass through the rings. Stages at the same lead
 //! share one loop.
 
+pub mod in_place;
+
 use crate::expr::Node;
 use crate::stencil::{Access, Program, StId, constraint_values};
+pub use in_place::InPlace;
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 /// How the schedule decides which intermediates to buffer.
@@ -91,6 +95,8 @@ pub struct Schedule {
     pub halo: usize,
     /// How far before the first output row the clock starts (>= 0).
     pub prime: i32,
+    /// Per slot: how the step overwrites it in place (`None` for inputs).
+    pub in_place: Vec<Option<InPlace>>,
 }
 
 /// A context a value is evaluated in: the update loop or a buffered intermediate.
@@ -149,12 +155,14 @@ impl Schedule {
             .max()
             .unwrap_or(0)
             .max(0);
+        let in_place = in_place::plan(prog, &buffered, &stages);
         Schedule {
             strategy,
             stage_of,
             stages,
             halo,
             prime,
+            in_place,
         }
     }
 }

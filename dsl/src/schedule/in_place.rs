@@ -1,5 +1,5 @@
 //! How the step overwrites each evolved slot in place instead of writing a second
-//! array.
+//! array, decided from the offsets at which the loops read it.
 //!
 //! The sweep of a band runs, at clock tick `j`, every stage for its row `j + lead`
 //! and then the update loop for row `j`, which rewrites row `j` of every evolved
@@ -18,21 +18,19 @@
 //!   reading row `j` beside the point only, `[-1, 0]`, keeps that one row).
 //!
 //! Bands run in parallel, so the rows a band reads from its neighbours' ranges are
-//! copied before any band writes (`rt::bands::save_edges`): the `below` rows under
-//! its first row (read by the priming ticks and by the update loop's first rows)
-//! and the `above` rows over its last. A slot in place saves the second array, and
-//! its stores go to cache lines the sweep has just read rather than to lines the
-//! processor must fetch first only to overwrite them.
+//! copied before any band writes (`stagger_runtime::bands::save_edges`): the
+//! `below` rows under its first row (read by the priming ticks and by the update
+//! loop's first rows) and the `above` rows over its last. A slot in place saves the
+//! second array, and its stores go to cache lines the sweep has just read rather
+//! than to lines the processor must fetch first only to overwrite them.
 
-use super::emit::Source;
-use super::kernel::RowFn;
+use super::{Stage, direct_accesses, update_roots};
 use crate::module::SlotKind;
-use crate::schedule::Schedule;
-use crate::stencil::Program;
+use crate::stencil::{Access, Program, StId};
 
 /// How a band overwrites one slot in place.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Edges {
+pub struct InPlace {
     /// Rows under the band's first row that it reads (from its neighbour).
     pub below: usize,
     /// Rows over the band's last row that it reads.
@@ -42,47 +40,72 @@ pub struct Edges {
 }
 
 /// Per slot: `Some` for an evolved slot (every one is overwritten in place), with
-/// what its bands exchange and keep; `None` for inputs.
-pub fn plan(
-    prog: &Program,
-    sched: &Schedule,
-    stages: &[RowFn],
-    update: &RowFn,
-) -> Vec<Option<Edges>> {
+/// what its bands exchange and keep; `None` for inputs. `buffered` says which
+/// intermediates the stages keep in rings (the others are read inline, so their
+/// reads are their readers').
+pub fn plan(prog: &Program, buffered: &[bool], stages: &[Stage]) -> Vec<Option<InPlace>> {
+    let roots = update_roots(prog);
     (0..prog.slots.len() as u32)
         .map(|slot| {
             if prog.slots[slot as usize].kind == SlotKind::Input {
                 return None;
             }
-            let reads = |f: &RowFn| {
-                f.slices
-                    .iter()
-                    .filter(move |s| s.source == Source::Slot(slot))
-                    .map(|s| (s.dj, s.min_di, s.max_di))
-                    .collect::<Vec<_>>()
-            };
-            let at_point = reads(update).iter().all(|&r| r == (0, 0, 0));
+            let mut update = Vec::new();
+            for &r in &roots {
+                slot_reads(prog, buffered, r, slot, 0, 0, &mut update);
+            }
+            let at_point = update.iter().all(|&r| r == (0, 0));
             // Rows relative to the tick: the furthest below it that a loop reads
             // (`back`), and the lowest and highest rows relative to the band.
             let (mut back, mut lowest, mut highest) = (0, 0, 0);
-            for (dj, _, _) in reads(update) {
+            for &(_, dj) in &update {
                 back = back.max(-dj);
                 lowest = lowest.min(dj);
                 highest = highest.max(dj);
             }
-            for (stage, f) in sched.stages.iter().zip(stages) {
-                for (dj, _, _) in reads(f) {
+            for stage in stages {
+                let mut reads = Vec::new();
+                for &m in &stage.members {
+                    let value = prog.intermediates[m as usize].value;
+                    slot_reads(prog, buffered, value, slot, 0, 0, &mut reads);
+                }
+                for (_, dj) in reads {
                     back = back.max(-(stage.lead() + dj));
                     lowest = lowest.min(stage.window.rows.0 + dj);
                     highest = highest.max(stage.lead() + dj);
                 }
             }
             let kept = if at_point && back == 0 { 0 } else { back + 1 };
-            Some(Edges {
+            Some(InPlace {
                 below: (-lowest) as usize,
                 above: highest as usize,
                 kept: kept as usize,
             })
         })
         .collect()
+}
+
+/// The offsets `(di, dj)` at which `root` reads `slot`, looking through the
+/// intermediates that are not buffered, offsets composed.
+fn slot_reads(
+    prog: &Program,
+    buffered: &[bool],
+    root: StId,
+    slot: u32,
+    oi: i32,
+    oj: i32,
+    out: &mut Vec<(i32, i32)>,
+) {
+    for a in direct_accesses(prog, root) {
+        match a {
+            Access::Read { slot: s, di, dj } if s == slot => out.push((oi + di, oj + dj)),
+            Access::Read { .. } => {}
+            Access::Inter { id, di, dj } => {
+                if !buffered[id as usize] {
+                    let value = prog.intermediates[id as usize].value;
+                    slot_reads(prog, buffered, value, slot, oi + di, oj + dj, out);
+                }
+            }
+        }
+    }
 }

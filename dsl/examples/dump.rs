@@ -37,7 +37,7 @@ fn main() {
         Ok(p) => print!("{}", p.print()),
         Err(errors) => {
             let d = stagger_dsl::diagnostic::Diagnostics {
-                file: module.file.clone(),
+                file: module.decl.file.clone(),
                 errors,
             };
             eprint!("{d}");

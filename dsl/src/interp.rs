@@ -126,10 +126,10 @@ impl<'p> Interpreter<'p> {
     pub fn new(prog: &'p Program, dx: f64, dy: f64) -> Self {
         Interpreter {
             prog,
-            params: prog.params.iter().map(|p| p.default).collect(),
+            params: prog.decl.params.iter().map(|p| p.default).collect(),
             spacing: [dx, dy],
-            switches: vec![false; prog.switches.len()],
-            free: vec![[false; 4]; prog.fields.len()],
+            switches: vec![false; prog.decl.switches.len()],
+            free: vec![[false; 4]; prog.decl.fields.len()],
         }
     }
 
@@ -176,7 +176,7 @@ impl<'p> Interpreter<'p> {
                         && (r as usize) < p.shape.ny + 2 * p.shape.halo
                         && (c as usize) < p.shape.nx + 2 * p.shape.halo,
                     "read of slot {} at ({}, {}) is outside the halo",
-                    self.prog.slots[*slot as usize].name,
+                    self.prog.decl.slots[*slot as usize].name,
                     i + *di as isize,
                     j + *dj as isize
                 );

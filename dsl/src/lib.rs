@@ -53,7 +53,7 @@ pub fn compile(
 ) -> Result<Compiled, Diagnostics> {
     let module = check(file_name, text)?;
     let program = place::place(&module).map_err(|errors| Diagnostics {
-        file: module.file.clone(),
+        file: module.decl.file.clone(),
         errors,
     })?;
     let schedule = schedule::Schedule::new(&program, strategy);

@@ -188,8 +188,12 @@ pub struct UpdateDef {
     pub span: Span,
 }
 
-/// A checked model: what [`crate::expand`] makes of a model file.
-pub struct Module {
+/// What a model declares, the same in every stage after expansion: its name, the
+/// file, the grid spacings, parameters, switches, fields and their storage slots,
+/// and the names of its functions. [`Module`] and [`crate::stencil::Program`]
+/// each hold one.
+#[derive(Clone, Debug)]
+pub struct Declarations {
     /// The model's name, from `model NAME`.
     pub name: String,
     /// The model's doc string; empty if none.
@@ -205,16 +209,23 @@ pub struct Module {
     pub switches: Vec<SwitchDef>,
     /// Fields and inputs, in declaration order.
     pub fields: Vec<FieldDef>,
-    /// Every scalar array: the components of the fields, velocities and inputs.
+    /// Every scalar array: the components of the fields, velocities and inputs
+    /// (`Access::Read` and `SymLeaf::Slot` index it).
     pub slots: Vec<SlotDef>,
+    /// Names of the model's functions, for printing applications.
+    pub functions: Vec<String>,
+}
+
+/// A checked model: what [`crate::expand`] makes of a model file.
+pub struct Module {
+    /// What the model declares.
+    pub decl: Declarations,
     /// `let`s and `energy`s, in the order their expansion finished.
     pub lets: Vec<LetDef>,
     /// The scalar components of every `let`.
     pub let_comps: Vec<LetComp>,
     /// One update per evolved field.
     pub updates: Vec<UpdateDef>,
-    /// Names of the model's functions, for printing applications.
-    pub functions: Vec<String>,
     /// The arena every symbolic expression of the module lives in.
     pub arena: SymArena,
 }
@@ -263,7 +274,7 @@ impl Module {
             out.push_str(&format!("{} = {}\n", c.name, self.display(c.value)));
         }
         for u in &self.updates {
-            let f = &self.fields[u.field];
+            let f = &self.decl.fields[u.field];
             let primes = if f.role == Role::SecondOrder {
                 "''"
             } else {
@@ -272,7 +283,7 @@ impl Module {
             for (k, r) in u.rates.iter().enumerate() {
                 out.push_str(&format!(
                     "{}{primes} = {}\n",
-                    self.slots[f.slots[k] as usize].name,
+                    self.decl.slots[f.slots[k] as usize].name,
                     self.display(*r)
                 ));
             }
@@ -284,7 +295,7 @@ impl Module {
 impl Names<SymLeaf> for Module {
     fn leaf(&self, leaf: &SymLeaf, out: &mut String) {
         match leaf {
-            SymLeaf::Slot(s) => out.push_str(&self.slots[*s as usize].name),
+            SymLeaf::Slot(s) => out.push_str(&self.decl.slots[*s as usize].name),
             SymLeaf::Let(c) => out.push_str(&self.let_comps[*c as usize].name),
             SymLeaf::Arg(k) => out.push_str(&format!("arg{k}")),
             SymLeaf::Spatial(op, e) => {
@@ -296,7 +307,7 @@ impl Names<SymLeaf> for Module {
             SymLeaf::Apply {
                 func, primes, args, ..
             } => {
-                out.push_str(&self.functions[*func as usize]);
+                out.push_str(&self.decl.functions[*func as usize]);
                 out.push_str(&"'".repeat(*primes as usize));
                 out.push('(');
                 let shown: Vec<String> = args.iter().map(|a| self.display(*a)).collect();
@@ -307,14 +318,14 @@ impl Names<SymLeaf> for Module {
     }
 
     fn param(&self, index: u32) -> String {
-        self.params[index as usize].name.clone()
+        self.decl.params[index as usize].name.clone()
     }
 
     fn switch(&self, index: u32) -> String {
-        self.switches[index as usize].name.clone()
+        self.decl.switches[index as usize].name.clone()
     }
 
     fn spacing(&self, axis: u8) -> String {
-        self.spacing_names[axis as usize].clone()
+        self.decl.spacing_names[axis as usize].clone()
     }
 }

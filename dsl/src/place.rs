@@ -49,15 +49,7 @@ pub fn place(module: &Module) -> Result<Program, Vec<Diagnostic>> {
     let mut p = Placer {
         m: module,
         prog: Program {
-            name: module.name.clone(),
-            doc: module.doc.clone(),
-            file: module.file.clone(),
-            spacing_names: module.spacing_names.clone(),
-            params: module.params.clone(),
-            switches: module.switches.clone(),
-            fields: module.fields.clone(),
-            slots: module.slots.clone(),
-            functions: module.functions.clone(),
+            decl: module.decl.clone(),
             arena: StArena::new(),
             intermediates: Vec::new(),
             updates: Vec::new(),
@@ -112,7 +104,7 @@ impl<'m> Placer<'m> {
             }
         }
         for u in &self.m.updates {
-            let field = &self.m.fields[u.field];
+            let field = &self.m.decl.fields[u.field];
             let loc = field.location;
             let mut rates = Vec::new();
             for &r in &u.rates {
@@ -185,20 +177,20 @@ impl<'m> Placer<'m> {
 
     /// An input that exists only under a switch must not be read without it.
     fn check_guards(&mut self) {
-        let n = self.prog.switches.len();
+        let n = self.prog.decl.switches.len();
         if n > 12 {
             return;
         }
         for bits in 0..(1u32 << n) {
             let switches: Vec<bool> = (0..n).map(|k| bits & (1 << k) != 0).collect();
             let used = self.prog.used_slots(&switches);
-            for (s, slot) in self.prog.slots.iter().enumerate() {
+            for (s, slot) in self.prog.decl.slots.iter().enumerate() {
                 if let (SlotKind::Input, Some(g)) = (slot.kind, slot.guard)
                     && used[s]
                     && !g.holds(&switches)
                 {
-                    let field = &self.prog.fields[slot.field];
-                    let sw = &self.prog.switches[g.switch as usize].name;
+                    let field = &self.prog.decl.fields[slot.field];
+                    let sw = &self.prog.decl.switches[g.switch as usize].name;
                     let d = Diagnostic::new(
                         ErrorKind::Role,
                         field.span,
@@ -236,7 +228,7 @@ impl<'m> Placer<'m> {
         let node = self.m.arena.node(id).clone();
         match node {
             Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time => Ok(Natural::Free),
-            Node::Leaf(SymLeaf::Slot(s)) => Ok(Natural::At(self.m.slots[s as usize].location)),
+            Node::Leaf(SymLeaf::Slot(s)) => Ok(Natural::At(self.m.decl.slots[s as usize].location)),
             Node::Leaf(SymLeaf::Let(c)) => {
                 let comp = &self.m.let_comps[c as usize];
                 match self.m.lets[comp.let_index].location {
@@ -273,11 +265,11 @@ impl<'m> Placer<'m> {
     /// by its source text.
     fn describe(&self, id: SymId) -> String {
         match self.m.arena.node(id) {
-            Node::Leaf(SymLeaf::Slot(s)) => self.m.slots[*s as usize].name.clone(),
+            Node::Leaf(SymLeaf::Slot(s)) => self.m.decl.slots[*s as usize].name.clone(),
             Node::Leaf(SymLeaf::Let(c)) => self.m.let_comps[*c as usize].name.clone(),
             _ => {
                 let s = self.span(id);
-                self.m.file.text[s.start..s.end].to_string()
+                self.m.decl.file.text[s.start..s.end].to_string()
             }
         }
     }
@@ -348,7 +340,7 @@ impl<'m> Placer<'m> {
                 self.m.updates.iter().find(|u| {
                     u.traction.is_some()
                         && self.m.any_leaf(&[value], |l| {
-                            matches!(l, SymLeaf::Slot(s) if self.m.slots[*s as usize].field == u.field)
+                            matches!(l, SymLeaf::Slot(s) if self.m.decl.slots[*s as usize].field == u.field)
                         })
                 })
             })
@@ -379,7 +371,7 @@ impl<'m> Placer<'m> {
             return Ok(k);
         }
         let span = self.span(id);
-        let name = self.m.file.text[span.start..span.end]
+        let name = self.m.decl.file.text[span.start..span.end]
             .split_whitespace()
             .collect::<Vec<_>>()
             .join(" ");
@@ -425,7 +417,7 @@ impl<'m> Placer<'m> {
         let node = self.m.arena.node(id).clone();
         match node {
             Node::Leaf(SymLeaf::Slot(s)) => {
-                let from = self.m.slots[s as usize].location;
+                let from = self.m.decl.slots[s as usize].location;
                 self.moved(id, from, loc, di, dj, 1, &mut |p, i, j| {
                     Ok(p.prog.arena.leaf(Access::Read {
                         slot: s,

@@ -9,8 +9,8 @@
 
 use crate::ast::Location;
 use crate::expr::{Arena, Id, Leaf, Names, Node};
-use crate::module::{FieldDef, Integrator, ParamDef, Role, SlotDef, SwitchDef};
-use crate::span::{SourceFile, Span};
+use crate::module::{Declarations, Integrator, Role};
+use crate::span::Span;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write;
 
@@ -131,24 +131,8 @@ pub struct Update {
 
 /// The stencil IR of a model: what [`crate::place`] makes of a [`crate::module::Module`].
 pub struct Program {
-    /// The model's name.
-    pub name: String,
-    /// The model's doc string; empty if none.
-    pub doc: String,
-    /// The model file, for comments in generated code and the IR's line references.
-    pub file: SourceFile,
-    /// The names of the grid spacings along x and y.
-    pub spacing_names: [String; 2],
-    /// Parameters, in declaration order (as in the module).
-    pub params: Vec<ParamDef>,
-    /// Switches, in declaration order (as in the module).
-    pub switches: Vec<SwitchDef>,
-    /// Fields and inputs, in declaration order (as in the module).
-    pub fields: Vec<FieldDef>,
-    /// Every scalar array (as in the module); `Access::Read` indexes it.
-    pub slots: Vec<SlotDef>,
-    /// Names of the model's functions.
-    pub functions: Vec<String>,
+    /// What the model declares (the module's).
+    pub decl: Declarations,
     /// The arena every stencil expression of the program lives in.
     pub arena: StArena,
     /// Named values, each reading only earlier ones; `Access::Inter` indexes it.
@@ -233,7 +217,7 @@ impl Program {
 
     /// The halo each slot needs: the largest offset at which any update reads it.
     pub fn halo(&self) -> Vec<usize> {
-        let mut halo = vec![0usize; self.slots.len()];
+        let mut halo = vec![0usize; self.decl.slots.len()];
         for u in &self.updates {
             for &r in &u.rates {
                 for (slot, di, dj) in self.footprint(r) {
@@ -291,7 +275,7 @@ impl Program {
         switches: &[bool],
         more: &[StId],
     ) -> (Vec<bool>, Vec<bool>, std::collections::HashSet<StId>) {
-        let mut used = vec![false; self.slots.len()];
+        let mut used = vec![false; self.decl.slots.len()];
         let mut inters = vec![false; self.intermediates.len()];
         let mut seen = std::collections::HashSet::new();
         let mut stack: Vec<StId> = more.to_vec();
@@ -361,10 +345,10 @@ impl Program {
     /// The IR as text: each intermediate and update as straight-line assignments.
     pub fn print(&self) -> String {
         let mut out = String::new();
-        let _ = writeln!(out, "program {}", self.name);
+        let _ = writeln!(out, "program {}", self.decl.name);
         let halo = self.halo();
-        for (k, s) in self.slots.iter().enumerate() {
-            let f = &self.fields[s.field];
+        for (k, s) in self.decl.slots.iter().enumerate() {
+            let f = &self.decl.fields[s.field];
             let role = match (f.role, s.kind) {
                 (_, crate::module::SlotKind::Velocity) => "velocity",
                 (Role::FirstOrder, _) => "evolved order 1",
@@ -380,7 +364,7 @@ impl Program {
             );
         }
         for (k, inter) in self.intermediates.iter().enumerate() {
-            let (line, text) = self.file.line_of(inter.span);
+            let (line, text) = self.decl.file.line_of(inter.span);
             let _ = writeln!(
                 out,
                 "\n  %{k} {} @ {}    # line {line}: {text}",
@@ -390,8 +374,8 @@ impl Program {
             self.print_block(&mut out, inter.value);
         }
         for u in &self.updates {
-            let (line, text) = self.file.line_of(u.span);
-            let f = &self.fields[u.field];
+            let (line, text) = self.decl.file.line_of(u.span);
+            let f = &self.decl.fields[u.field];
             let _ = writeln!(
                 out,
                 "\n  update {} @ {} by {}    # line {line}: {text}",
@@ -400,7 +384,7 @@ impl Program {
                 u.integrator.name()
             );
             for (k, &r) in u.rates.iter().enumerate() {
-                let _ = writeln!(out, "   {}:", self.slots[u.slots[k] as usize].name);
+                let _ = writeln!(out, "   {}:", self.decl.slots[u.slots[k] as usize].name);
                 self.print_block(&mut out, r);
             }
         }
@@ -433,7 +417,7 @@ impl Program {
                 Node::Select(c, a, b) => format!(
                     "if {}{} then {} else {}",
                     if c.negated { "not " } else { "" },
-                    self.switches[c.switch as usize].name,
+                    self.decl.switches[c.switch as usize].name,
                     names[a],
                     names[b]
                 ),
@@ -464,7 +448,7 @@ impl Names<Access> for Program {
     fn leaf(&self, leaf: &Access, out: &mut String) {
         match *leaf {
             Access::Read { slot, di, dj } => {
-                out.push_str(&self.slots[slot as usize].name);
+                out.push_str(&self.decl.slots[slot as usize].name);
                 out.push_str(&offset(di, dj));
             }
             Access::Inter { id, di, dj } => {
@@ -475,14 +459,14 @@ impl Names<Access> for Program {
     }
 
     fn param(&self, index: u32) -> String {
-        self.params[index as usize].name.clone()
+        self.decl.params[index as usize].name.clone()
     }
 
     fn switch(&self, index: u32) -> String {
-        self.switches[index as usize].name.clone()
+        self.decl.switches[index as usize].name.clone()
     }
 
     fn spacing(&self, axis: u8) -> String {
-        self.spacing_names[axis as usize].clone()
+        self.decl.spacing_names[axis as usize].clone()
     }
 }

@@ -16,7 +16,7 @@ fn eval(m: &Module, id: SymId, env: &HashMap<String, f64>, switches: &[bool]) ->
     let e = |x| eval(m, x, env, switches);
     match m.arena.node(id) {
         Node::Num(n) => n.0,
-        Node::Param(k) => m.params[*k as usize].default,
+        Node::Param(k) => m.decl.params[*k as usize].default,
         Node::Spacing(_) => 0.2,
         Node::Time => 0.0,
         Node::Neg(a) => -e(*a),
@@ -30,7 +30,7 @@ fn eval(m: &Module, id: SymId, env: &HashMap<String, f64>, switches: &[bool]) ->
                 e(*b)
             }
         }
-        Node::Leaf(SymLeaf::Slot(s)) => env[&m.slots[*s as usize].name],
+        Node::Leaf(SymLeaf::Slot(s)) => env[&m.decl.slots[*s as usize].name],
         Node::Leaf(SymLeaf::Let(c)) => {
             let comp = &m.let_comps[*c as usize];
             match env.get(&comp.name) {

@@ -12,6 +12,7 @@ fn plan(path: &str, strategy: Strategy) -> Vec<(String, Option<usize>)> {
     let text = std::fs::read_to_string(&file).unwrap();
     let c = stagger_dsl::compile(path, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
     c.program
+        .decl
         .slots
         .iter()
         .zip(&c.schedule.in_place)

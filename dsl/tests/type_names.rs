@@ -60,7 +60,7 @@ fn models() -> Vec<String> {
         .iter()
         .map(|f| format!("{dir}/{f}"))
         .collect();
-    for e in std::fs::read_dir(format!("{dir}/small")).unwrap() {
+    for e in std::fs::read_dir(format!("{dir}/../tests/fixtures/models")).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "pf") {
             files.push(p.to_string_lossy().into_owned());
@@ -77,9 +77,15 @@ fn every_type_name_of_a_generated_module_is_listed() {
         let text = std::fs::read_to_string(&file).unwrap();
         for strategy in [Strategy::Fused, Strategy::Recompute] {
             let c = stagger_dsl::compile(&file, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
-            let own = type_name(&c.program.name);
+            let own = type_name(&c.program.decl.name);
             let mut names = Vec::new();
-            let params: Vec<String> = c.program.params.iter().map(|p| p.name.clone()).collect();
+            let params: Vec<String> = c
+                .program
+                .decl
+                .params
+                .iter()
+                .map(|p| p.name.clone())
+                .collect();
             unqualified_types(c.rust(None, None), &params, &mut names);
             assert!(
                 names.contains(&own),
@@ -149,6 +155,7 @@ fn every_module_constant_is_reserved() {
             stagger_dsl::compile(&file, &text, Strategy::Fused).unwrap_or_else(|d| panic!("{d}"));
         let switches: Vec<String> = c
             .program
+            .decl
             .switches
             .iter()
             .map(|s| s.name.to_ascii_uppercase())

@@ -69,9 +69,15 @@ impl Reference {
         let fields = (0..model.info().slots.len())
             .map(|k| model.slot(k).cloned())
             .collect();
-        let mut free = vec![[false; 4]; compiled.program.fields.len()];
+        let mut free = vec![[false; 4]; compiled.program.decl.fields.len()];
         for (t, name) in model.info().traction.iter().enumerate() {
-            if let Some(f) = compiled.program.fields.iter().position(|f| f.name == *name) {
+            if let Some(f) = compiled
+                .program
+                .decl
+                .fields
+                .iter()
+                .position(|f| f.name == *name)
+            {
                 free[f] = model.free_sides(t).0;
             }
         }

@@ -75,8 +75,8 @@ impl Invariants {
             return n.clone();
         }
         let name = match prog.arena.node(id) {
-            Node::Param(k) => self.namer.fresh(&prog.params[*k as usize].name),
-            Node::Spacing(a) => self.namer.fresh(&prog.spacing_names[*a as usize]),
+            Node::Param(k) => self.namer.fresh(&prog.decl.params[*k as usize].name),
+            Node::Spacing(a) => self.namer.fresh(&prog.decl.spacing_names[*a as usize]),
             Node::Time => self.namer.fresh("time"),
             _ => {
                 let k = self.names.len();
@@ -92,9 +92,10 @@ impl Invariants {
         if let Some(f) = self.holds.get(&u) {
             return f.clone();
         }
-        let f = self
-            .namer
-            .fresh(&format!("held_{}", prog.fields[prog.updates[u].field].name));
+        let f = self.namer.fresh(&format!(
+            "held_{}",
+            prog.decl.fields[prog.updates[u].field].name
+        ));
         self.holds.insert(u, f.clone());
         f
     }
@@ -158,7 +159,7 @@ impl<'a> Emitter<'a> {
             uses: HashMap::new(),
             memo: HashMap::new(),
             locals: HashMap::new(),
-            in_place: vec![false; prog.slots.len()],
+            in_place: vec![false; prog.decl.slots.len()],
         }
     }
 
@@ -214,7 +215,7 @@ impl<'a> Emitter<'a> {
             return n.clone();
         }
         let base = match source {
-            Source::Slot(s) => self.prog.slots[s as usize].name.clone(),
+            Source::Slot(s) => self.prog.decl.slots[s as usize].name.clone(),
             Source::Ring(k) => self.prog.intermediates[k as usize].name.clone(),
         };
         let in_place = match source {

@@ -37,10 +37,12 @@ pub enum Output {
 }
 
 fn doc_line(prog: &Program, span: crate::span::Span) -> String {
-    let (line, text) = prog.file.line_of(span);
-    let file = std::path::Path::new(&prog.file.name)
+    let (line, text) = prog.decl.file.line_of(span);
+    let file = std::path::Path::new(&prog.decl.file.name)
         .file_name()
-        .map_or(prog.file.name.clone(), |f| f.to_string_lossy().into_owned());
+        .map_or(prog.decl.file.name.clone(), |f| {
+            f.to_string_lossy().into_owned()
+        });
     format!(" {file}:{line}: {text}")
 }
 
@@ -152,7 +154,7 @@ pub fn update_row(
                 .any(|c| !matches!(c.kind, Constraint::HoldUntil { .. }));
         for (k, &rate) in u.rates.iter().enumerate() {
             let s = u.slots[k];
-            let slot = &prog.slots[s as usize];
+            let slot = &prog.decl.slots[s as usize];
             let value = em.value(rate, 0, 0);
             let rate_name = em.namer.fresh(&format!(
                 "{}_{}",
@@ -182,7 +184,7 @@ pub fn update_row(
                     let v = em_load(&mut em, vslot);
                     let v_new = em
                         .namer
-                        .fresh(&format!("{}_new", prog.slots[vslot as usize].name));
+                        .fresh(&format!("{}_new", prog.decl.slots[vslot as usize].name));
                     let vmut = if held {
                         quote! { mut }
                     } else {
@@ -258,7 +260,7 @@ pub fn update_row(
     }
     let doc = format!(
         " Updates every evolved field at one row (model `{}`).",
-        prog.name
+        prog.decl.name
     );
     assemble(ident("update_row"), doc, g, em, outputs, writes)
 }
@@ -433,7 +435,7 @@ pub fn traction_masks(
             };
             let doc = format!(
                 " `{}` is {what} of `{}`: zero beyond its free sides",
-                inter.name, prog.fields[field].name
+                inter.name, prog.decl.fields[field].name
             );
             Some(quote! {
                 #[doc = #doc]
@@ -539,8 +541,8 @@ pub fn sweep_band(
     };
     // The x sides of the boundary rules, on each row of the new state as it is
     // written (rt::boundary::RowFills).
-    let evolved: Vec<usize> = (0..prog.slots.len())
-        .filter(|&k| prog.slots[k].kind != crate::module::SlotKind::Input)
+    let evolved: Vec<usize> = (0..prog.decl.slots.len())
+        .filter(|&k| prog.decl.slots[k].kind != crate::module::SlotKind::Input)
         .collect();
     let edge_fills: Vec<TokenStream> = evolved
         .iter()
@@ -554,7 +556,7 @@ pub fn sweep_band(
         " The halo columns of the rows just written, while they are in cache: the x sides of the boundary rules of slots {}.",
         evolved
             .iter()
-            .map(|&k| format!("{k} (`{}`)", prog.slots[k].name))
+            .map(|&k| format!("{k} (`{}`)", prog.decl.slots[k].name))
             .collect::<Vec<_>>()
             .join(", ")
     );

@@ -22,7 +22,7 @@ pub struct Liveness {
 impl Liveness {
     /// The liveness of every intermediate of `prog` (at most 6 switches).
     pub fn new(prog: &Program) -> Liveness {
-        let n = prog.switches.len();
+        let n = prog.decl.switches.len();
         let mut masks = vec![0u64; prog.intermediates.len()];
         for s in 0..(1usize << n) {
             let switches: Vec<bool> = (0..n).map(|k| s >> k & 1 == 1).collect();

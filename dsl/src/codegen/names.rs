@@ -186,7 +186,12 @@ impl ModelNames {
     /// Every name for the program, each kind from its own namer.
     pub fn new(prog: &crate::stencil::Program) -> Self {
         let mut fields = Namer::new();
-        let slots = prog.slots.iter().map(|s| fields.fresh(&s.name)).collect();
+        let slots = prog
+            .decl
+            .slots
+            .iter()
+            .map(|s| fields.fresh(&s.name))
+            .collect();
         let mut rings = Namer::new();
         let rings = prog
             .intermediates
@@ -202,13 +207,19 @@ impl ModelNames {
         // Const generics shadow the module's own constants inside its impls.
         let mut generics = Namer::reserving(&[&["T"], MODULE_CONSTS].concat());
         let switches = prog
+            .decl
             .switches
             .iter()
             .map(|s| generics.fresh(&sanitize(&s.name).to_ascii_uppercase()))
             .collect();
         let mut params = Namer::new();
-        let params = prog.params.iter().map(|p| params.fresh(&p.name)).collect();
-        let ty = type_name(&prog.name);
+        let params = prog
+            .decl
+            .params
+            .iter()
+            .map(|p| params.fresh(&p.name))
+            .collect();
+        let ty = type_name(&prog.decl.name);
         let slots: Vec<Ident> = slots;
         let rings: Vec<Ident> = rings;
         let mut locals = Namer::new();

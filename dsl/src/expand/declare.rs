@@ -35,7 +35,7 @@ impl Expander<'_> {
         // Switches first, so guards anywhere in the file can name them.
         for item in &model.items {
             if let Item::Switch { name, doc } = item {
-                let index = self.module.switches.len() as u32;
+                let index = self.module.decl.switches.len() as u32;
                 self.define(name, Symbol::Switch(index));
                 if index as usize == MAX_SWITCHES {
                     let d = Diagnostic::new(
@@ -47,7 +47,7 @@ impl Expander<'_> {
                     .help("every setting of the switches is compiled; use a runtime `param` for the rest");
                     self.error(d);
                 }
-                self.module.switches.push(SwitchDef {
+                self.module.decl.switches.push(SwitchDef {
                     name: name.name.clone(),
                     doc: doc.clone().unwrap_or_default(),
                     span: name.span,
@@ -76,7 +76,7 @@ impl Expander<'_> {
                         continue;
                     }
                     grid_seen = Some(*span);
-                    self.module.spacing_names = [dx.name.clone(), dy.name.clone()];
+                    self.module.decl.spacing_names = [dx.name.clone(), dy.name.clone()];
                     // Defined here, in file order, so that a later statement
                     // reusing a spacing's name is the second definition.
                     for (axis, n) in [dx, dy].into_iter().enumerate() {
@@ -84,9 +84,9 @@ impl Expander<'_> {
                     }
                 }
                 Item::Param { name, doc, .. } => {
-                    let index = self.module.params.len() as u32;
+                    let index = self.module.decl.params.len() as u32;
                     self.define(name, Symbol::Param(index));
-                    self.module.params.push(ParamDef {
+                    self.module.decl.params.push(ParamDef {
                         name: name.name.clone(),
                         default: f64::NAN,
                         doc: doc.clone().unwrap_or_default(),
@@ -119,7 +119,7 @@ impl Expander<'_> {
                         }
                     }
                     self.define(&f.name, Symbol::Fn(self.fn_decls.len()));
-                    self.module.functions.push(f.name.name.clone());
+                    self.module.decl.functions.push(f.name.name.clone());
                     self.fn_decls.push(f);
                     self.fn_state.push(Lazy::Pending);
                 }
@@ -128,7 +128,7 @@ impl Expander<'_> {
         }
         // Without a grid statement the spacings keep their default names.
         if grid_seen.is_none() {
-            let [dx, dy] = self.module.spacing_names.clone();
+            let [dx, dy] = self.module.decl.spacing_names.clone();
             for (axis, n) in [dx, dy].into_iter().enumerate() {
                 let ident = ast::Ident {
                     name: n,
@@ -151,13 +151,13 @@ impl Expander<'_> {
         rank.components()
             .iter()
             .map(|c| {
-                let index = self.module.slots.len() as u32;
+                let index = self.module.decl.slots.len() as u32;
                 let slot_name = if c.is_empty() {
                     name.to_string()
                 } else {
                     format!("{name}.{c}")
                 };
-                self.module.slots.push(SlotDef {
+                self.module.decl.slots.push(SlotDef {
                     name: slot_name,
                     field,
                     location: loc,
@@ -170,7 +170,7 @@ impl Expander<'_> {
     }
 
     pub(super) fn declare_field(&mut self, f: &ast::FieldDecl) {
-        let index = self.module.fields.len();
+        let index = self.module.decl.fields.len();
         self.define(&f.name, Symbol::Field(index));
         let role = match f.order {
             1 => Role::FirstOrder,
@@ -239,7 +239,7 @@ impl Expander<'_> {
             }
             _ => None,
         };
-        self.module.fields.push(FieldDef {
+        self.module.decl.fields.push(FieldDef {
             name: f.name.name.clone(),
             rank: f.rank,
             location: f.location,
@@ -253,7 +253,7 @@ impl Expander<'_> {
     }
 
     pub(super) fn declare_input(&mut self, i: &ast::InputDecl) {
-        let index = self.module.fields.len();
+        let index = self.module.decl.fields.len();
         self.define(&i.name, Symbol::Field(index));
         let guard = i.guard.as_ref().and_then(|g| self.condition(g));
         let slots = self.add_slots(
@@ -264,7 +264,7 @@ impl Expander<'_> {
             SlotKind::Input,
             guard,
         );
-        self.module.fields.push(FieldDef {
+        self.module.decl.fields.push(FieldDef {
             name: i.name.name.clone(),
             rank: i.rank,
             location: i.location,

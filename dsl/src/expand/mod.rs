@@ -125,18 +125,20 @@ impl<'a> Expander<'a> {
             errors: Vec::new(),
             names: HashMap::new(),
             module: Module {
-                name: model.name.name.clone(),
-                doc: model.doc.clone().unwrap_or_default(),
-                file,
-                spacing_names: ["dx".into(), "dy".into()],
-                params: Vec::new(),
-                switches: Vec::new(),
-                fields: Vec::new(),
-                slots: Vec::new(),
+                decl: Declarations {
+                    name: model.name.name.clone(),
+                    doc: model.doc.clone().unwrap_or_default(),
+                    file,
+                    spacing_names: ["dx".into(), "dy".into()],
+                    params: Vec::new(),
+                    switches: Vec::new(),
+                    fields: Vec::new(),
+                    slots: Vec::new(),
+                    functions: Vec::new(),
+                },
                 lets: Vec::new(),
                 let_comps: Vec::new(),
                 updates: Vec::new(),
-                functions: Vec::new(),
                 arena: {
                     let mut a = SymArena::new();
                     a.leaves_by_span = true;
@@ -164,11 +166,11 @@ impl Expander<'_> {
     fn slots_of(&self, sym: Symbol) -> (Rank, Vec<u32>) {
         match sym {
             Symbol::Field(f) => (
-                self.module.fields[f].rank,
-                self.module.fields[f].slots.clone(),
+                self.module.decl.fields[f].rank,
+                self.module.decl.fields[f].slots.clone(),
             ),
             Symbol::Velocity(f) => {
-                let field = &self.module.fields[f];
+                let field = &self.module.decl.fields[f];
                 (
                     field.rank,
                     field

@@ -44,7 +44,7 @@ impl Expander<'_> {
                 return;
             }
         };
-        let field = self.module.fields[field_index].clone();
+        let field = self.module.decl.fields[field_index].clone();
         if field.role == Role::Input {
             let d = Diagnostic::new(
                 ErrorKind::Role,

@@ -17,7 +17,7 @@ impl Expander<'_> {
                     default,
                     &format!("the default of parameter `{}`", name.name),
                 ) {
-                    self.module.params[param_index].default = v;
+                    self.module.decl.params[param_index].default = v;
                 }
                 param_index += 1;
             }
@@ -34,7 +34,7 @@ impl Expander<'_> {
                 self.update(u, &mut updated);
             }
         }
-        for (index, f) in self.module.fields.clone().iter().enumerate() {
+        for (index, f) in self.module.decl.fields.clone().iter().enumerate() {
             if f.role != Role::Input && !updated.contains_key(&index) {
                 let primes = if f.role == Role::SecondOrder {
                     "''"
@@ -54,7 +54,13 @@ impl Expander<'_> {
                 self.error(d);
             }
         }
-        if !self.module.fields.iter().any(|f| f.role != Role::Input) {
+        if !self
+            .module
+            .decl
+            .fields
+            .iter()
+            .any(|f| f.role != Role::Input)
+        {
             let d = Diagnostic::new(
                 ErrorKind::Role,
                 model.name.span,

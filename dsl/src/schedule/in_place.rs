@@ -45,9 +45,9 @@ pub struct InPlace {
 /// reads are their readers').
 pub fn plan(prog: &Program, buffered: &[bool], stages: &[Stage]) -> Vec<Option<InPlace>> {
     let roots = update_roots(prog);
-    (0..prog.slots.len() as u32)
+    (0..prog.decl.slots.len() as u32)
         .map(|slot| {
-            if prog.slots[slot as usize].kind == SlotKind::Input {
+            if prog.decl.slots[slot as usize].kind == SlotKind::Input {
                 return None;
             }
             let mut update = Vec::new();

@@ -107,17 +107,18 @@ fn check_model_file(path: &std::path::Path) -> i32 {
         Ok((name, c)) => {
             let p = &c.program;
             let inputs = p
+                .decl
                 .fields
                 .iter()
                 .filter(|f| f.role == stagger_dsl::module::Role::Input)
                 .count();
             println!(
                 "{name}: ok (model `{}`: {} fields, {inputs} inputs, {} arrays, {} parameters, {} switches, {} updates)",
-                c.module.name,
-                p.fields.len() - inputs,
-                p.slots.len(),
-                p.params.len(),
-                p.switches.len(),
+                c.module.decl.name,
+                p.decl.fields.len() - inputs,
+                p.decl.slots.len(),
+                p.decl.params.len(),
+                p.decl.switches.len(),
                 p.updates.len()
             );
             0

@@ -113,7 +113,7 @@ pub fn predict<T: Real>(model: &dyn Model<T>, prog: &Program, t: f64) -> Vec<Lim
     interp.params = model.params();
     interp.switches = model.switches().to_vec();
     for (t_idx, name) in info.traction.iter().enumerate() {
-        if let Some(f) = prog.fields.iter().position(|f| f.name == *name) {
+        if let Some(f) = prog.decl.fields.iter().position(|f| f.name == *name) {
             interp.free[f] = model.free_sides(t_idx).0;
         }
     }
@@ -151,7 +151,7 @@ pub fn predict<T: Real>(model: &dyn Model<T>, prog: &Program, t: f64) -> Vec<Lim
                 f64::INFINITY
             };
             out.push(Limit {
-                field: prog.fields[update.field].name.clone(),
+                field: prog.decl.fields[update.field].name.clone(),
                 order,
                 at: (ci, cj),
                 place: place.clone(),

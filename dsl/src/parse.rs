@@ -352,9 +352,19 @@ fn statement_without_keyword(text: &str, start: usize) -> Option<String> {
                 .is_some_and(|r| r.trim_start().starts_with('='))
         })
     });
+    // `g(p) = ...`: parameters in parentheses, then `=`.
+    let function = after.strip_prefix('(').is_some_and(|r| {
+        r.find(')')
+            .is_some_and(|close| r[close + 1..].trim_start().starts_with('='))
+    });
     if primes > 0 && after.starts_with('=') {
         Some(format!(
             "{keywords}; an equation of motion is `update {}`",
+            rest.trim_end()
+        ))
+    } else if primes == 0 && function {
+        Some(format!(
+            "{keywords}; a function is `fn {}`",
             rest.trim_end()
         ))
     } else if primes == 0 && (after.starts_with('=') || located) {

@@ -310,6 +310,22 @@ pub fn tip_line(s: &Summary) -> Option<String> {
             b.t_last
         ));
     }
+    // The broken region's right end moved left: the crack has healed back.
+    if let Some(first) = s.first_tip
+        && p.x < first.x - 1.0
+    {
+        line.push_str(&format!(
+            "; the broken region has healed back from x = {:.1} at the start",
+            first.x
+        ));
+    }
+    // On the first or last row: the plate breaking along its edge, not a crack tip.
+    if p.y < 1.0 || p.y > s.ny as f64 - 2.0 {
+        line.push_str(&format!(
+            "; it lies on the grid's {} row: the plate has broken along that edge, and this is not a crack tip",
+            if p.y < 1.0 { "bottom" } else { "top" }
+        ));
+    }
     Some(line)
 }
 

@@ -413,6 +413,7 @@ fn finish<T: Real>(
         speed_fit: fit,
         final_tip: rec.last.and_then(|l| l.1),
         final_time: rec.last.map(|l| l.0),
+        first_tip: rec.track.first().map(|p| p.1),
         most_branches: Branches::of(&rec.track),
         max_energy_intact: rec.max_energy,
         warnings: rec.warnings.clone(),

@@ -57,6 +57,8 @@ pub struct Summary {
     pub final_tip: Option<Tip>,
     /// The time of the last tip measurement, if the scene tracks a tip.
     pub final_time: Option<f64>,
+    /// The first tip recorded (the initial crack's, for a run from the start).
+    pub first_tip: Option<Tip>,
     /// The largest number of branches the tip record holds, and the first and
     /// last time it was recorded.
     pub most_branches: Option<Branches>,

@@ -182,6 +182,10 @@ pub fn main(models: &[ModelEntry], default_scene: &Path) -> i32 {
     }
     let cli = Cli::parse();
     let flush = !cli.keep_subnormals;
+    // The default scene as the user would name it: relative to the working folder
+    // when it lies below it (it is named in messages, pictures and reports).
+    let here = std::env::current_dir().unwrap_or_default();
+    let default_scene = default_scene.strip_prefix(&here).unwrap_or(default_scene);
     let command = cli.command.unwrap_or(Command::Run {
         scene: Some(default_scene.to_path_buf()),
         resume: None,

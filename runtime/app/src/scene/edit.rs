@@ -10,10 +10,13 @@
 //! it leaves off, say); [`Edited::added`] lists those, so that a misspelt key is
 //! not silently a new one.
 
+use stagger_runtime::boundary::Side;
 use std::path::{Path, PathBuf};
 
-/// The sides a boundary rule names.
-const SIDES: [&str; 4] = ["left", "right", "bottom", "top"];
+/// Whether a key names a side of a boundary rule (`right` of `boundary.u.x.right`).
+fn is_side(name: &str) -> bool {
+    Side::ALL.iter().any(|s| s.name() == name)
+}
 
 /// A scene's text with edits applied.
 #[derive(Debug, Clone)]
@@ -47,7 +50,7 @@ pub fn apply(name: &str, text: &str, edits: &[String]) -> Result<Edited, String>
             .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
         let mut parts: Vec<String> = key.trim().split('.').map(str::to_string).collect();
         if parts.len() > 2 && ["initial", "boundary"].contains(&parts[0].as_str()) {
-            let side = (parts[0] == "boundary" && SIDES.contains(&parts[parts.len() - 1].as_str()))
+            let side = (parts[0] == "boundary" && is_side(&parts[parts.len() - 1]))
                 .then(|| parts.pop())
                 .flatten();
             let rest = parts[1..].join(".");
@@ -129,9 +132,9 @@ fn spread_rule(doc: &mut toml::Table, slot: &str) {
         return;
     };
     if let Some(toml::Value::String(rule)) = boundary.get(slot) {
-        let sides = SIDES
+        let sides = Side::ALL
             .iter()
-            .map(|s| (s.to_string(), toml::Value::String(rule.clone())))
+            .map(|s| (s.name().to_string(), toml::Value::String(rule.clone())))
             .collect();
         boundary.insert(slot.to_string(), toml::Value::Table(sides));
     }

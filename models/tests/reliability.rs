@@ -251,6 +251,12 @@ fn the_watchdog_stops_a_phase_field_leaving_its_band_and_keeps_the_last_good_sta
         "{err}"
     );
     assert!(err.contains("last_good.ckpt"), "{err}");
+    // What was learnt of the time step stays with the outputs kept.
+    let stability = std::fs::read_to_string(out.join("stability.txt")).unwrap();
+    assert!(
+        stability.contains("derived from the model file"),
+        "{stability}"
+    );
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     let s: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert_eq!(s["status"], "left_band", "{summary}");

@@ -171,8 +171,12 @@ fn execute(
             eprint!("{message}");
             code
         }
-        Ok((Err(f), _)) => {
+        Ok((Err(f), gate_lines)) => {
             eprintln!("error: {f}");
+            // What was learnt of the time step stays with the outputs kept.
+            if let Err(e) = write_stability(entry, &scene, f.summary.as_ref(), &out, &gate_lines) {
+                eprintln!("error: {e}");
+            }
             3
         }
         Ok((Ok(s), gate_lines)) => closing(entry, &scene, &s, &out, started, &gate_lines),
@@ -252,18 +256,13 @@ fn closing(
         "{}: {} steps to t = {} in {:.1} s ({:.3e} cell-updates/s on {} threads)",
         s.status, s.steps, s.t_end, s.wall_seconds, s.cell_updates_per_second, s.threads
     );
-    let model_report = match (entry.stability, s.max_energy_intact) {
-        (Some(f), Some(e)) => Some(f(scene, e)),
-        _ => None,
-    };
-    if let Some(line) = &model_report {
-        eprintln!("stability: {line}");
-    }
-    let text = stability::report_text(gate_lines, model_report);
-    let path = out.join("stability.txt");
-    if let Err(err) = std::fs::write(&path, text) {
-        eprintln!("error: cannot write {}: {err}", path.display());
-        return 1;
+    match write_stability(entry, scene, Some(s), out, gate_lines) {
+        Ok(Some(line)) => eprintln!("stability: {line}"),
+        Ok(None) => {}
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
     }
     if let (Some(v), Some(fit)) = (s.crack_speed, s.speed_fit) {
         eprintln!(
@@ -280,6 +279,26 @@ fn closing(
         outputs_listing(out, started)
     );
     0
+}
+
+/// Writes `stability.txt`: the limits derived at the start (`gate_lines`) and the
+/// model's own report at the largest energy of intact material the run saw, if
+/// it has one; returns that report.
+fn write_stability(
+    entry: &ModelEntry,
+    scene: &Scene,
+    summary: Option<&Summary>,
+    out: &Path,
+    gate_lines: &[String],
+) -> Result<Option<String>, String> {
+    let model_report = match (entry.stability, summary.and_then(|s| s.max_energy_intact)) {
+        (Some(f), Some(e)) => Some(f(scene, e)),
+        _ => None,
+    };
+    let text = stability::report_text(gate_lines, model_report.clone());
+    let path = out.join("stability.txt");
+    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(model_report)
 }
 
 /// What the tip record says at the end, as one line: the last tip and the most

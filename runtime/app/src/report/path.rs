@@ -120,8 +120,13 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
             m.wall_seconds,
             m.cell_updates_per_second
         );
-        if let Ok(line) = std::fs::read_to_string(dir.join("stability.txt")) {
-            let _ = writeln!(pictures, "\n{} stability: {}", case.label, line.trim());
+        if let Ok(text) = std::fs::read_to_string(dir.join("stability.txt")) {
+            // The model's own report (the last line) where there is one, else the
+            // limits derived at the start.
+            let line = text.lines().last().unwrap_or("").trim();
+            if !line.is_empty() {
+                let _ = writeln!(pictures, "\n{} stability: {line}", case.label);
+            }
         }
         // The path, at equal scale and stretched.
         let path: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();

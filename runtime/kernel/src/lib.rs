@@ -10,7 +10,9 @@
 //!   with its static description [`ModelInfo`];
 //! - [`halo`]: how a rule fills one field's halo; [`boundary`]: the rules of a
 //!   model's slots, applied to its state; [`time_loop`]: stepping with blow-up checks;
-//! - [`bands`]: the row bands that parallel sweeps split the grid into.
+//! - [`bands`]: the row bands that parallel sweeps split the grid into;
+//! - [`solve`]: matrix-free Krylov solvers (conjugate gradients, BiCGStab) and
+//!   their preconditioners, for equations without a time derivative.
 //!
 //! Generated code refers to this crate as `::stagger_runtime`.
 
@@ -22,6 +24,7 @@ pub mod grid;
 pub mod halo;
 pub mod model;
 pub mod real;
+pub mod solve;
 pub mod time_loop;
 pub mod traction;
 

@@ -1,0 +1,75 @@
+//! Operators for the solvers' tests, each a five-point stencil on the unknowns of
+//! an `n x n` interior with homogeneous Dirichlet sides (grid spacing `h = 1/(n+1)`).
+
+use super::Operator;
+
+/// `-div(a grad u) + c du/dx - k2 u`: with `a = 1`, `c = 0`, `k2 = 0` the negative
+/// Laplacian (symmetric positive definite); `c != 0` makes it nonsymmetric
+/// (central differences), a large `k2` indefinite; `a` may vary in x.
+pub struct Stencil {
+    pub n: usize,
+    pub c: f64,
+    pub k2: f64,
+    /// The coefficient on the edge between column `i` and `i + 1` (length `n + 1`).
+    pub a_x: Vec<f64>,
+}
+
+impl Stencil {
+    pub fn laplacian(n: usize) -> Stencil {
+        Stencil {
+            n,
+            c: 0.0,
+            k2: 0.0,
+            a_x: vec![1.0; n + 1],
+        }
+    }
+
+    pub fn h(&self) -> f64 {
+        1.0 / (self.n as f64 + 1.0)
+    }
+
+    /// Position of unknown `k` (its column and row times `h`).
+    pub fn position(&self, k: usize) -> (f64, f64) {
+        let h = self.h();
+        (((k % self.n) + 1) as f64 * h, ((k / self.n) + 1) as f64 * h)
+    }
+}
+
+impl Operator for Stencil {
+    fn unknowns(&self) -> usize {
+        self.n * self.n
+    }
+
+    fn apply(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.n as isize;
+        let h2 = self.h() * self.h();
+        let at = |i: isize, j: isize| {
+            if i < 0 || j < 0 || i >= n || j >= n {
+                0.0
+            } else {
+                x[(j * n + i) as usize]
+            }
+        };
+        for j in 0..n {
+            for i in 0..n {
+                let (aw, ae) = (self.a_x[i as usize], self.a_x[i as usize + 1]);
+                let u = at(i, j);
+                let diffusion = (aw * (u - at(i - 1, j)) - ae * (at(i + 1, j) - u)
+                    + (2.0 * u - at(i, j - 1) - at(i, j + 1)))
+                    / h2;
+                let convection = self.c * (at(i + 1, j) - at(i - 1, j)) / (2.0 * self.h());
+                y[(j * n + i) as usize] = diffusion + convection - self.k2 * u;
+            }
+        }
+    }
+
+    fn diagonal(&self) -> Vec<f64> {
+        let h2 = self.h() * self.h();
+        (0..self.unknowns())
+            .map(|k| {
+                let i = k % self.n;
+                (self.a_x[i] + self.a_x[i + 1] + 2.0) / h2 - self.k2
+            })
+            .collect()
+    }
+}

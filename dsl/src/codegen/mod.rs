@@ -9,10 +9,10 @@
 //! { .. }` on a constant, which the Rust compiler removes; inputs no term of a
 //! specialisation reads are not allocated.
 //!
-//! The parts, one file each: [`step`] (the row functions of [`kernel`], the band
-//! sweep and the invariants), [`storage`] (the state, the band split and the
-//! body of `advance`), [`model_type`] (the model type, its `Model`
-//! implementation and `build`), [`info`] (`INFO` and `Params`); [`emit`] turns
+//! The parts, one file each: `step.rs` (the row functions of `kernel.rs`, the band
+//! sweep and the invariants), `storage.rs` (the state, the band split and the
+//! body of `advance`), `model_type.rs` (the model type, its `Model`
+//! implementation and `build`), `info.rs` (`INFO` and `Params`); `emit.rs` turns
 //! stencil expressions into Rust, [`names`] keeps generated names apart.
 
 mod emit;

@@ -15,9 +15,9 @@ mod boundaries;
 mod check;
 pub mod edit;
 pub mod expression;
-mod schedule;
-mod setup;
-mod spec;
+pub mod schedule;
+pub mod setup;
+pub mod spec;
 
 pub use check::steps_problem;
 pub use schedule::Scheduled;

@@ -32,7 +32,7 @@ pub struct SceneSpec {
     pub constants: BTreeMap<Spanned<String>, f64>,
     /// Initial value of each slot (unlisted slots start at zero), as an expression
     /// of `i, j` (point index), `x, y` (position in grid units: cells at `i + 1/2`),
-    /// `X, Y` (physical position), the built-in constants ([`BUILT_IN_CONSTANTS`])
+    /// `X, Y` (physical position), the built-in constants ([`super::BUILT_IN_CONSTANTS`])
     /// and the scene's own.
     #[serde(default)]
     pub initial: BTreeMap<Spanned<String>, Spanned<String>>,

@@ -5,7 +5,7 @@ use crate::real::Real;
 
 /// The x sides of the boundary rules of every slot of a model, one row at a time:
 /// what a model's step applies to each row of the new state as it writes it
-/// ([`Model::set_row_fills`]), while the row is in cache. Filling the halo columns
+/// ([`crate::Model::set_row_fills`]), while the row is in cache. Filling the halo columns
 /// in a pass of their own touches two cache lines of every row of every field; at
 /// 800 x 400 that pass cost a tenth of the kernel's time.
 #[derive(Debug)]

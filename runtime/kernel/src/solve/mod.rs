@@ -7,7 +7,9 @@
 //! - [`cg`]: conjugate gradients, for a symmetric positive definite operator;
 //! - [`bicgstab`]: BiCGStab, for one that is not symmetric (the product of edge
 //!   averages across a crack is not quite);
-//! - [`precondition`]: none, or Jacobi (the inverse of the diagonal).
+//! - [`precondition`]: none, or Jacobi (the inverse of the diagonal);
+//! - [`multigrid`]: a geometric V-cycle over a hierarchy of levels the caller
+//!   builds, as a preconditioner whose iterations do not grow with the grid.
 //!
 //! Vectors are `f64` whatever the model's float type, and every reduction (a dot
 //! product, a norm) sums fixed chunks in a fixed order ([`vector`]), so a solve
@@ -17,6 +19,7 @@
 
 pub mod bicgstab;
 pub mod cg;
+pub mod multigrid;
 pub mod precondition;
 pub mod vector;
 
@@ -440,5 +443,52 @@ mod tests {
         };
         let e = Jacobi::new(&a).err().expect("the diagonal is zero");
         assert!(e.contains("diagonal is 0 at unknown 0"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod multigrid_tests {
+    use super::cg;
+    use super::multigrid::{Cycle, Multigrid};
+    use super::precondition::Identity;
+    use super::test_problems::{LaplacianLevel, Stencil};
+    use super::{Operator, Settings};
+
+    /// Iterations of CG to a relative residual of 1e-8 on the Laplacian with a
+    /// fixed right-hand side, with the V-cycle and without.
+    fn iterations(n: usize) -> (usize, usize, usize) {
+        let a = Stencil::laplacian(n);
+        let b: Vec<f64> = (0..a.unknowns())
+            .map(|k| ((k * 7919) % 101) as f64 / 101.0)
+            .collect();
+        let s = Settings {
+            tolerance: 1e-8,
+            max_iterations: 5000,
+        };
+        let plain = cg::solve(&a, &Identity, &b, &mut vec![0.0; a.unknowns()], &s).unwrap();
+        let mg = Multigrid::new(
+            Box::new(LaplacianLevel(Stencil::laplacian(n))),
+            Cycle::default(),
+        )
+        .unwrap();
+        let with = cg::solve(&a, &mg, &b, &mut vec![0.0; a.unknowns()], &s)
+            .unwrap_or_else(|e| panic!("{e}"));
+        (plain.iterations, with.iterations, mg.depth())
+    }
+
+    /// The V-cycle keeps the iterations about the same as the grid is refined
+    /// (within 2 of each other from 31^2 to 255^2 unknowns), where plain CG's
+    /// double with every halving of h.
+    #[test]
+    fn multigrid_iterations_stay_flat_as_the_grid_is_refined() {
+        let runs: Vec<(usize, usize, usize)> =
+            [31, 63, 127, 255].iter().map(|&n| iterations(n)).collect();
+        eprintln!("(plain CG, multigrid CG, levels) at n = 31, 63, 127, 255: {runs:?}");
+        let mg: Vec<usize> = runs.iter().map(|r| r.1).collect();
+        let (lo, hi) = (*mg.iter().min().unwrap(), *mg.iter().max().unwrap());
+        assert!(hi - lo <= 2 && hi <= 15, "{runs:?}");
+        for w in runs.windows(2) {
+            assert!(w[1].0 as f64 > 1.6 * w[0].0 as f64, "plain CG: {runs:?}");
+        }
     }
 }

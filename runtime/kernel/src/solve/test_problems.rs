@@ -73,3 +73,80 @@ impl Operator for Stencil {
             .collect()
     }
 }
+
+/// The Laplacian stencil as a multigrid level: `n = 2^k - 1` unknowns per row,
+/// coarsened to `(n - 1) / 2` by full weighting, corrections prolonged bilinearly
+/// (the restriction is a quarter of the prolongation's transpose, so the cycle is
+/// symmetric).
+pub struct LaplacianLevel(pub Stencil);
+
+impl Operator for LaplacianLevel {
+    fn unknowns(&self) -> usize {
+        self.0.unknowns()
+    }
+    fn apply(&self, x: &[f64], y: &mut [f64]) {
+        self.0.apply(x, y)
+    }
+    fn diagonal(&self) -> Vec<f64> {
+        self.0.diagonal()
+    }
+}
+
+impl LaplacianLevel {
+    fn nc(&self) -> usize {
+        (self.0.n - 1) / 2
+    }
+}
+
+impl super::multigrid::Level for LaplacianLevel {
+    fn coarser(&self) -> Option<Box<dyn super::multigrid::Level>> {
+        (self.0.n >= 7).then(|| {
+            Box::new(LaplacianLevel(Stencil::laplacian(self.nc())))
+                as Box<dyn super::multigrid::Level>
+        })
+    }
+
+    fn restrict(&self, fine: &[f64], coarse: &mut [f64]) {
+        let (n, nc) = (self.0.n as isize, self.nc());
+        let at = |i: isize, j: isize| {
+            if i < 0 || j < 0 || i >= n || j >= n {
+                0.0
+            } else {
+                fine[(j * n + i) as usize]
+            }
+        };
+        for jc in 0..nc {
+            for ic in 0..nc {
+                let (i, j) = (2 * ic as isize + 1, 2 * jc as isize + 1);
+                let mut s = 4.0 * at(i, j);
+                s += 2.0 * (at(i - 1, j) + at(i + 1, j) + at(i, j - 1) + at(i, j + 1));
+                s += at(i - 1, j - 1) + at(i + 1, j - 1) + at(i - 1, j + 1) + at(i + 1, j + 1);
+                coarse[jc * nc + ic] = s / 16.0;
+            }
+        }
+    }
+
+    fn prolong_add(&self, coarse: &[f64], fine: &mut [f64]) {
+        let (n, nc) = (self.0.n, self.nc() as isize);
+        let at = |ic: isize, jc: isize| {
+            if ic < 0 || jc < 0 || ic >= nc || jc >= nc {
+                0.0
+            } else {
+                coarse[(jc * nc + ic) as usize]
+            }
+        };
+        for j in 0..n {
+            for i in 0..n {
+                // Fine point (i, j) lies at coarse position ((i - 1) / 2, (j - 1) / 2).
+                let (xi, yj) = ((i as isize - 1), (j as isize - 1));
+                let (i0, j0) = (xi.div_euclid(2), yj.div_euclid(2));
+                let (fx, fy) = (xi.rem_euclid(2) as f64 / 2.0, yj.rem_euclid(2) as f64 / 2.0);
+                let v = (1.0 - fx) * (1.0 - fy) * at(i0, j0)
+                    + fx * (1.0 - fy) * at(i0 + 1, j0)
+                    + (1.0 - fx) * fy * at(i0, j0 + 1)
+                    + fx * fy * at(i0 + 1, j0 + 1);
+                fine[j * n + i] += v;
+            }
+        }
+    }
+}

@@ -1,8 +1,8 @@
 //! BiCGStab (van der Vorst, SIAM J. Sci. Stat. Comput. 13, 631, 1992), right
 //! preconditioned, for an operator that is not symmetric.
 
-use super::vector::{axpy, dot, norm, residual};
-use super::{Failure, History, NotConverged, Operator, Preconditioner, Settings, Solved};
+use super::vector::{axpy, dot, norm, xpby};
+use super::{Failure, NotConverged, Operator, Preconditioner, Settings, Solved};
 
 /// The method's name in messages.
 pub const NAME: &str = "BiCGStab";
@@ -15,25 +15,14 @@ pub fn solve(
     x: &mut [f64],
     settings: &Settings,
 ) -> Result<Solved, NotConverged> {
-    let n = a.unknowns();
-    assert!(
-        b.len() == n && x.len() == n,
-        "vectors of the operator's length"
-    );
-    let mut h = History::new(NAME, b, settings);
-    let mut r = vec![0.0; n];
-    let mut v = vec![0.0; n];
-    a.apply(x, &mut v);
-    residual(b, &v, &mut r);
-    match h.record(norm(&r)) {
-        Ok(true) => return Ok(h.solved()),
-        Ok(false) => {}
-        Err(f) => return Err(h.failed(f)),
-    }
+    let (mut h, mut r) = match super::start(NAME, a, b, x, settings) {
+        Ok(s) => s,
+        Err(end) => return end,
+    };
+    let n = r.len();
     let shadow = r.clone();
     let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
-    let mut p = vec![0.0; n];
-    v.fill(0.0);
+    let (mut p, mut v) = (vec![0.0; n], vec![0.0; n]);
     let (mut p_hat, mut s_hat, mut t) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for _ in 0..settings.max_iterations {
         let rho_next = dot(&shadow, &r);
@@ -46,9 +35,7 @@ pub fn solve(
         let beta = (rho_next / rho) * (alpha / omega);
         // p = r + beta (p - omega v)
         axpy(-omega, &v, &mut p);
-        for (p, r) in p.iter_mut().zip(&r) {
-            *p = r + beta * *p;
-        }
+        xpby(&r, beta, &mut p);
         m.apply(&p, &mut p_hat);
         a.apply(&p_hat, &mut v);
         let sv = dot(&shadow, &v);
@@ -60,9 +47,10 @@ pub fn solve(
         axpy(-alpha, &v, &mut r);
         axpy(alpha, &p_hat, x);
         let norm_s = norm(&r);
-        if norm_s / h.norm_b <= settings.tolerance {
-            let _ = h.record(norm_s);
-            return Ok(h.solved());
+        if h.meets(norm_s) {
+            return h
+                .record(norm_s)
+                .expect("a residual that meets the tolerance ends the solve");
         }
         m.apply(&r, &mut s_hat);
         a.apply(&s_hat, &mut t);
@@ -74,10 +62,8 @@ pub fn solve(
         axpy(omega, &s_hat, x);
         axpy(-omega, &t, &mut r);
         rho = rho_next;
-        match h.record(norm(&r)) {
-            Ok(true) => return Ok(h.solved()),
-            Ok(false) => {}
-            Err(f) => return Err(h.failed(f)),
+        if let Some(end) = h.record(norm(&r)) {
+            return end;
         }
     }
     Err(h.failed(Failure::Cap))

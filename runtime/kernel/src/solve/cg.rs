@@ -1,8 +1,8 @@
 //! Preconditioned conjugate gradients, for a symmetric positive definite operator
 //! and a symmetric positive definite preconditioner.
 
-use super::vector::{axpy, dot, norm, residual, xpby};
-use super::{Failure, History, NotConverged, Operator, Preconditioner, Settings, Solved};
+use super::vector::{axpy, dot, norm, xpby};
+use super::{Failure, NotConverged, Operator, Preconditioner, Settings, Solved};
 
 /// The method's name in messages.
 pub const NAME: &str = "conjugate gradients";
@@ -15,21 +15,12 @@ pub fn solve(
     x: &mut [f64],
     settings: &Settings,
 ) -> Result<Solved, NotConverged> {
-    let n = a.unknowns();
-    assert!(
-        b.len() == n && x.len() == n,
-        "vectors of the operator's length"
-    );
-    let mut h = History::new(NAME, b, settings);
-    let mut r = vec![0.0; n];
+    let (mut h, mut r) = match super::start(NAME, a, b, x, settings) {
+        Ok(s) => s,
+        Err(end) => return end,
+    };
+    let n = r.len();
     let mut ap = vec![0.0; n];
-    a.apply(x, &mut ap);
-    residual(b, &ap, &mut r);
-    match h.record(norm(&r)) {
-        Ok(true) => return Ok(h.solved()),
-        Ok(false) => {}
-        Err(f) => return Err(h.failed(f)),
-    }
     let mut z = vec![0.0; n];
     m.apply(&r, &mut z);
     let mut p = z.clone();
@@ -46,10 +37,8 @@ pub fn solve(
         let alpha = rz / curvature;
         axpy(alpha, &p, x);
         axpy(-alpha, &ap, &mut r);
-        match h.record(norm(&r)) {
-            Ok(true) => return Ok(h.solved()),
-            Ok(false) => {}
-            Err(f) => return Err(h.failed(f)),
+        if let Some(end) = h.record(norm(&r)) {
+            return end;
         }
         m.apply(&r, &mut z);
         let rz_next = dot(&r, &z);

@@ -163,8 +163,36 @@ pub fn solve(
     }
 }
 
-/// Shared by the methods: the relative residual of `r` against `|b|`, and the
-/// bookkeeping of a solve's history.
+/// A solve's end: converged, or not.
+type End = Result<Solved, NotConverged>;
+
+/// The start every method shares: the vectors' lengths checked, the residual
+/// `r = b - A x` of the guess, recorded. `Err` ends the solve at once (the guess
+/// meets the tolerance, or something is not finite).
+fn start(
+    method: &'static str,
+    a: &dyn Operator,
+    b: &[f64],
+    x: &[f64],
+    settings: &Settings,
+) -> Result<(History, Vec<f64>), End> {
+    let n = a.unknowns();
+    assert!(
+        b.len() == n && x.len() == n,
+        "vectors of the operator's length"
+    );
+    let mut h = History::new(method, b, settings);
+    let mut ax = vec![0.0; n];
+    a.apply(x, &mut ax);
+    let mut r = vec![0.0; n];
+    vector::residual(b, &ax, &mut r);
+    match h.record(vector::norm(&r)) {
+        Some(end) => Err(end),
+        None => Ok((h, r)),
+    }
+}
+
+/// The bookkeeping of a solve: the relative residuals against `|b|`.
 struct History {
     method: &'static str,
     norm_b: f64,
@@ -184,29 +212,34 @@ impl History {
         }
     }
 
-    /// Records `|r|`; whether it meets the tolerance (`Err` if it is not finite).
-    fn record(&mut self, norm_r: f64) -> Result<bool, Failure> {
+    /// Whether a residual of norm `norm_r` meets the tolerance.
+    fn meets(&self, norm_r: f64) -> bool {
+        norm_r / self.norm_b <= self.tolerance
+    }
+
+    /// Records `|r|`; `Some` ends the solve: converged, or a residual that is not
+    /// finite.
+    fn record(&mut self, norm_r: f64) -> Option<End> {
         let rel = norm_r / self.norm_b;
         self.residuals.push(rel);
         if !rel.is_finite() {
-            return Err(Failure::NotFinite);
+            Some(Err(self.failed(Failure::NotFinite)))
+        } else if rel <= self.tolerance {
+            Some(Ok(Solved {
+                iterations: self.residuals.len() - 1,
+                residuals: std::mem::take(&mut self.residuals),
+            }))
+        } else {
+            None
         }
-        Ok(rel <= self.tolerance)
     }
 
-    fn solved(self) -> Solved {
-        Solved {
-            iterations: self.residuals.len().saturating_sub(1),
-            residuals: self.residuals,
-        }
-    }
-
-    fn failed(self, failure: Failure) -> NotConverged {
+    fn failed(&mut self, failure: Failure) -> NotConverged {
         NotConverged {
             method: self.method,
             failure,
             iterations: self.residuals.len().saturating_sub(1),
-            residuals: self.residuals,
+            residuals: std::mem::take(&mut self.residuals),
             tolerance: self.tolerance,
         }
     }

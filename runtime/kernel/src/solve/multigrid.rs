@@ -6,6 +6,7 @@
 //! and a restriction that is the prolongation's transpose up to a factor, the
 //! cycle is symmetric, and conjugate gradients can take it.
 
+use super::precondition::inverse_diagonal;
 use super::vector::residual;
 use super::{Operator, Preconditioner};
 
@@ -56,19 +57,14 @@ impl Multigrid {
         let mut levels = Vec::new();
         let mut next = Some(finest);
         while let Some(level) = next {
-            let d = level.diagonal();
-            if let Some((k, v)) = d
-                .iter()
-                .enumerate()
-                .find(|(_, v)| !(v.is_finite() && **v != 0.0))
-            {
-                return Err(format!(
+            let inverse = inverse_diagonal(&*level).map_err(|(k, v)| {
+                format!(
                     "level {} of the multigrid hierarchy has {v} on its diagonal at unknown {k}",
                     levels.len()
-                ));
-            }
+                )
+            })?;
             next = level.coarser();
-            levels.push((level, d.iter().map(|v| 1.0 / v).collect()));
+            levels.push((level, inverse));
         }
         Ok(Multigrid { levels, cycle })
     }

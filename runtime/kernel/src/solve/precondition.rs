@@ -50,3 +50,17 @@ impl Preconditioner for Jacobi {
             });
     }
 }
+
+/// `1 / diag(A)`; `Err` is the first unknown whose diagonal is zero or not
+/// finite, with that value.
+pub fn inverse_diagonal(a: &dyn Operator) -> Result<Vec<f64>, (usize, f64)> {
+    let d = a.diagonal();
+    match d
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v != 0.0))
+    {
+        Some((k, v)) => Err((k, *v)),
+        None => Ok(d.iter().map(|v| 1.0 / v).collect()),
+    }
+}

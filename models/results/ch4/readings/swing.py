@@ -12,7 +12,7 @@ the first branch: its turning points (the local extremes of tip y), the largest
 distance from the row, and the mean spacing in x of successive turning points of
 one side (a period, in columns of strip). A swing whose largest distance stays
 below the strip's half-width while no branch forms, to the end of the run, is
-what the document calls an oscillation; the runs of round 3 print
+what the document calls an oscillation; the last line for each run says
 whether that happened.
 """
 import csv, statistics, sys

@@ -144,6 +144,12 @@ fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
         &results(&killed),
         "killed at t >= 3 and resumed",
     );
+    // Killed before it wrote stability.txt, the resumed run derives the limits.
+    let stability = std::fs::read_to_string(killed.join("stability.txt")).unwrap();
+    assert!(
+        stability.contains("derived from the model file"),
+        "{stability}"
+    );
 
     // A run to t = 8, whose newest checkpoint (t = 8) is then damaged: resuming to
     // t = 12 skips it with a warning, continues from t = 7, and ends the same.
@@ -176,6 +182,12 @@ fn a_killed_run_resumes_bitwise_and_a_damaged_checkpoint_is_skipped() {
         &results(&damaged),
         "resumed past a damaged checkpoint",
     );
+    // The first run's stability.txt gives the resumed one its limits: the same
+    // lines, not derived again.
+    let first = std::fs::read_to_string(whole.join("stability.txt")).unwrap();
+    let resumed = std::fs::read_to_string(damaged.join("stability.txt")).unwrap();
+    assert_eq!(resumed, first);
+    assert!(!err.contains("derived from the model file"), "{err}");
 
     // Nothing to resume from: a clear refusal, not a panic.
     let empty = dir.join("empty");

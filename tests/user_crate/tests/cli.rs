@@ -3,6 +3,7 @@
 //! activator spreads from its square into a labyrinth while both fields stay in
 //! [0, 1].
 
+use stagger_app::io::npy::read_npy;
 use std::path::Path;
 use std::process::Command;
 
@@ -58,8 +59,8 @@ fn the_labyrinth_scene_runs_and_the_activator_spreads_within_bounds() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["model"], "gray_scott");
-    let v = read_npy(&out.join("v_t1000.npy"));
-    let u = read_npy(&out.join("u_t1000.npy"));
+    let v = read_npy(&out.join("v_t1000.npy")).unwrap();
+    let u = read_npy(&out.join("u_t1000.npy")).unwrap();
     assert!(
         u.iter().chain(&v).all(|x| (0.0..=1.0).contains(x)),
         "a field left [0, 1]"
@@ -68,14 +69,4 @@ fn the_labyrinth_scene_runs_and_the_activator_spreads_within_bounds() {
     let active = v.iter().filter(|&&x| x > 0.1).count();
     assert!(active > 21 * 21, "v > 0.1 on only {active} cells");
     std::fs::remove_dir_all(&out).ok();
-}
-
-/// A little-endian f64 `.npy` file's values (the layout `stagger` writes).
-fn read_npy(path: &Path) -> Vec<f64> {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    bytes[10 + hlen..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
 }

@@ -5,6 +5,7 @@ use super::entry::{self, ModelEntry};
 use super::sets::{Sets, apply_numbers};
 use crate::run::checkpoint::{self, Checkpoint, Provenance};
 use crate::run::stability;
+use crate::run::timeline::Timeline;
 use crate::run::{RunFailure, RunOptions, Summary, run};
 use crate::scene::{Scene, Setup};
 use stagger_runtime::Real;
@@ -43,16 +44,17 @@ pub fn run_scene(models: &[ModelEntry], args: RunArgs) -> i32 {
         t_end: args.t_end,
         force: args.force,
     };
-    let out = args.out.unwrap_or_else(|| default_out(&path));
+    let out = args.out.unwrap_or_else(|| default_out(&path, ""));
     execute(entry, scene, provenance, out, args.progress, None)
 }
 
-/// The default output folder of a scene: `out/<scene file stem>`.
-pub fn default_out(scene: &Path) -> PathBuf {
-    let stem = scene
+/// The default output folder of a scene or a suite file: `out/<prefix><stem>`,
+/// the stem without `.suite` (`out/ch3_eta20`, `out/ch3`, `out/scan_ch4_gamma350`).
+pub fn default_out(file: &Path, prefix: &str) -> PathBuf {
+    let stem = file
         .file_stem()
         .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-    PathBuf::from("out").join(stem)
+    PathBuf::from("out").join(format!("{prefix}{}", stem.trim_end_matches(".suite")))
 }
 
 /// Continues the run in `dir` from its newest whole checkpoint.
@@ -184,7 +186,8 @@ fn execute(
 }
 
 /// Sets the scene up in precision `T`, checks the time step at the initial state
-/// (a resumed run is not refused: it passed when it started), and runs it. `Err`
+/// (a resumed run takes the lines its folder has, or is checked without being
+/// refused: it passed when it started), and runs it. `Err`
 /// is a refusal, rendered, with its exit code; `Ok` the run's result and the
 /// stability lines.
 type Outcome = Result<(Result<Summary, RunFailure>, Vec<String>), (String, i32)>;
@@ -202,11 +205,22 @@ fn set_up_and_run<T: Real>(
     for n in &setup.notes {
         eprintln!("{n}");
     }
-    let lines =
-        stability::gate(scene, &mut setup, force || opts.resume.is_some()).map_err(|e| (e, 1))?;
-    for n in &lines {
-        eprintln!("{n}");
-    }
+    // A resumed run passed the gate when it started; its folder keeps the lines
+    // (unless the run was killed before it wrote them).
+    let earlier = match &opts.resume {
+        Some(_) => stability::earlier_gate_lines(&opts.out),
+        None => Vec::new(),
+    };
+    let lines = if earlier.is_empty() {
+        let lines = stability::gate(scene, &mut setup, force || opts.resume.is_some())
+            .map_err(|e| (e, 1))?;
+        for n in &lines {
+            eprintln!("{n}");
+        }
+        lines
+    } else {
+        earlier
+    };
     Ok((run(scene, setup, opts), lines))
 }
 
@@ -230,13 +244,12 @@ fn timing_notes(scene: &Scene, t_end: Option<f64>) -> Vec<String> {
             ));
         }
     }
-    let dt = *scene.spec.time.dt.get_ref();
-    let end = t_end.unwrap_or(scene.spec.time.t_end);
-    let steps = (end / dt).round();
-    if (steps * dt - end).abs() > 1e-9 * end.max(1.0) {
+    let timeline = Timeline::new(scene, t_end);
+    let (dt, end, steps) = (timeline.dt, timeline.t_end, timeline.steps);
+    if (steps as f64 * dt - end).abs() > 1e-9 * end.max(1.0) {
         notes.push(format!(
             "note: t_end = {end} is not a whole number of steps of {dt}: the run stops after {steps} steps, at t = {}",
-            steps * dt
+            timeline.time(steps)
         ));
     }
     notes

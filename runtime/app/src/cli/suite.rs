@@ -2,7 +2,7 @@
 //! (the report from runs already made) and `stagger scan` (one run per value).
 
 use super::entry::{self, ModelEntry};
-use super::run::{RunArgs, run_scene};
+use super::run::{RunArgs, default_out, run_scene};
 use super::sets::{Sets, apply_numbers};
 use crate::report::suite::{Suite, case_dir, read_case};
 use std::path::{Path, PathBuf};
@@ -52,7 +52,7 @@ pub fn reproduce(models: &[ModelEntry], args: ReproduceArgs) -> i32 {
     let Some(sets) = Sets::split(s.sets.iter().cloned().chain(args.set).collect()) else {
         return 2;
     };
-    let out = args.out.unwrap_or_else(|| default_out(&args.suite));
+    let out = args.out.unwrap_or_else(|| default_out(&args.suite, ""));
     let base = args.suite.parent().unwrap_or(Path::new("."));
     let mut failed = 0;
     for case in &s.cases {
@@ -96,7 +96,7 @@ pub fn report(suite: &Path, out: Option<PathBuf>, results: ResultsTo) -> i32 {
         Ok(r) => r,
         Err(code) => return code,
     };
-    let out = out.unwrap_or_else(|| default_out(suite));
+    let out = out.unwrap_or_else(|| default_out(suite, ""));
     write_report(&s, &out, results)
 }
 
@@ -148,13 +148,9 @@ pub fn scan(models: &[ModelEntry], args: ScanArgs) -> i32 {
         eprintln!("error: --vary takes NAME=V1,V2,... with finite numbers, not `{vary}`");
         return 2;
     };
-    let stem = args
-        .scene
-        .file_stem()
-        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
     let out = args
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("scan_{stem}")));
+        .unwrap_or_else(|| default_out(&args.scene, "scan_"));
     let scene = match sets.scene(&args.scene, Some(&out)) {
         Ok(s) => s,
         Err(code) => return code,
@@ -233,14 +229,6 @@ fn write_report(suite: &Suite, out: &Path, results: Option<PathBuf>) -> i32 {
             1
         }
     }
-}
-
-/// The default output folder of a suite: `out/<suite file stem without .suite>`.
-fn default_out(path: &Path) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-    PathBuf::from("out").join(stem.trim_end_matches(".suite"))
 }
 
 /// `NAME=V1,V2,...` from the command line.

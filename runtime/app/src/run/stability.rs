@@ -5,6 +5,7 @@
 use super::limits;
 use crate::scene::{Scene, Setup};
 use stagger_runtime::Real;
+use std::path::Path;
 
 /// The heading of the derived limits in `stability.txt`.
 pub const DERIVED: &str = "stability (derived from the model file at the initial state)";
@@ -116,4 +117,18 @@ pub fn report_text(gate_lines: &[String], model_report: Option<String>) -> Strin
         text.push('\n');
     }
     text
+}
+
+/// The lines of [`gate`] in the `stability.txt` a run left in `dir`, for a run
+/// resumed there: the limits at the initial state are the same, so they are not
+/// derived again. Empty when the folder has none (a run killed before its end).
+pub fn earlier_gate_lines(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("stability.txt"))
+        .map(|text| {
+            text.lines()
+                .filter(|l| l.starts_with(DERIVED) || l.starts_with("warning"))
+                .map(str::to_string)
+                .collect()
+        })
+        .unwrap_or_default()
 }

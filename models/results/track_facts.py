@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What the README says of a run's tip track, from its tip.csv:
+"""What the results pages quote of a run's tip track, from its tip.csv:
 
     python3 models/results/track_facts.py RUN_DIR [--shift-period P] [--dx 0.2]
 

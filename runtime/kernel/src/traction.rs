@@ -59,8 +59,8 @@ impl FreeSides {
         // The points beyond are the ends of the row: [0, halo) on the left, and on
         // the right from the first point past vertex line nx - 1 (column nx for a
         // point on a vertex line, nx - 1 for one half a cell further). A loop testing
-        // every point cost the chapter-4 step about 10% for one component (README,
-        // traction-free edges).
+        // every point cost the chapter-4 step about 10% for one component
+        // (measured with models/benches/pair.sh).
         let len = row.len();
         if left {
             row[..halo.min(len)].fill(T::zero());

@@ -105,9 +105,7 @@ pub fn run<T: Real>(
         step_seconds: 0.0,
     };
     if let Some(c) = &opts.resume {
-        resume(c, &mut setup, &mut rec, &schedule, &mut clock)
-            .map_err(|e| RunFailure::io("the tip record", &tip_path, e))?
-            .map_err(RunFailure::new)?;
+        resume(c, &mut setup, &mut rec, &schedule, &mut clock)?;
     }
     let observer = Observer {
         scene,
@@ -167,31 +165,32 @@ fn refuse_before_touching_the_folder<T: Real>(
 }
 
 /// Restores the state and the tip record of a checkpoint (the record rewritten
-/// row for row as first written). The outer error is the tip record's, the inner
-/// a state that does not fit the model.
+/// row for row as first written): a state that does not fit the model, or a tip
+/// record that cannot be written, fails.
 fn resume<T: Real>(
     c: &Checkpoint,
     setup: &mut Setup<T>,
     rec: &mut Recorder,
     schedule: &[crate::scene::Scheduled],
     clock: &mut Clock,
-) -> std::io::Result<Result<(), String>> {
+) -> Result<(), RunFailure> {
     let h = &c.header;
     let state = State {
         arrays: h.arrays.clone(),
         data: c.data.clone(),
     };
-    if let Err(e) = state.restore(&mut *setup.model) {
-        return Ok(Err(format!("cannot resume from {}: {e}", c.path.display())));
-    }
+    state
+        .restore(&mut *setup.model)
+        .map_err(|e| RunFailure::new(format!("cannot resume from {}: {e}", c.path.display())))?;
     for (t, tip) in &h.track {
         let values: Vec<f64> = schedule.iter().map(|s| s.value.eval(&[*t])).collect();
-        rec.push(*t, *tip, &values)?;
+        rec.push(*t, *tip, &values)
+            .map_err(|e| RunFailure::io("the tip record", &rec.out.join("tip.csv"), e))?;
     }
     rec.max_energy = h.max_energy;
     rec.last = h.track.last().map(|(t, tip)| (*t, Some(*tip)));
     (clock.done, clock.shifts, clock.step_seconds) = (h.step, h.shifts, h.step_seconds);
-    Ok(Ok(()))
+    Ok(())
 }
 
 /// Steps from `clock.done` to the end: the schedule, the boundary fill and the

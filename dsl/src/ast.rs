@@ -118,6 +118,8 @@ pub enum Item {
     Fn(FnDecl),
     /// `update ...`: the equation of motion of a field.
     Update(UpdateDecl),
+    /// `solve ...`: the equation without a time derivative of an `equilibrium` field.
+    Solve(SolveDecl),
 }
 
 /// `field NAME: RANK @ LOCATION, order N[, velocity V] [if s] "doc"`.
@@ -129,10 +131,11 @@ pub struct FieldDecl {
     pub rank: Rank,
     /// Where on the staggered grid it lives.
     pub location: Location,
-    /// Order in time of its update: 1 or 2 (`u'' = ...`); `u32::MAX` if the number
-    /// does not fit.
+    /// Order in time of its update: 1 or 2 (`u'' = ...`); 0 for an `equilibrium`
+    /// field (a `solve` statement determines it); `u32::MAX` if the number does not
+    /// fit.
     pub order: u32,
-    /// The `order N` clause, for errors about the order.
+    /// The `order N` clause (or `equilibrium`), for errors about the order.
     pub order_span: Span,
     /// Name of the velocity field a second-order field declares.
     pub velocity: Option<Ident>,
@@ -209,6 +212,26 @@ pub struct UpdateDecl {
     pub constraints: Vec<Constraint>,
     /// `traction sigma`: the `let` that is the field's stress, zero beyond free sides.
     pub traction: Option<Ident>,
+    /// The whole statement, clauses included.
+    pub span: Span,
+}
+
+/// `solve LHS = RHS for FIELD` with its clauses (`by`, `traction`): the field is
+/// whatever makes `LHS - RHS` zero.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveDecl {
+    /// The field solved for.
+    pub target: Ident,
+    /// The left-hand side of the equation.
+    pub lhs: Expr,
+    /// The right-hand side.
+    pub rhs: Expr,
+    /// The Krylov method named by `by` (`cg`, `bicgstab`), if any.
+    pub method: Option<Ident>,
+    /// `traction sigma`: the stress, zero beyond free sides.
+    pub traction: Option<Ident>,
+    /// The equation, `LHS = RHS for FIELD`.
+    pub equation_span: Span,
     /// The whole statement, clauses included.
     pub span: Span,
 }
@@ -319,6 +342,7 @@ impl Item {
                 }
                 v
             }
+            Item::Solve(s) => vec![&s.lhs, &s.rhs],
             Item::Grid { .. } | Item::Switch { .. } | Item::Field(_) | Item::Input(_) => Vec::new(),
         }
     }

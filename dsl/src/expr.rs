@@ -261,6 +261,7 @@ impl<L: Leaf> Node<L> {
 
 /// A hash-consed store of the expression nodes of one stage, with the span each
 /// node was first built at.
+#[derive(Clone)]
 pub struct Arena<L> {
     nodes: Vec<Node<L>>,
     spans: Vec<Span>,

@@ -280,13 +280,16 @@ impl<'p> Interpreter<'p> {
                             let x = slots[s as usize][[r, c]];
                             let a = self.eval(rate, i as isize, j as isize, &point);
                             let (mut xn, vn) = match (&u.velocity, u.integrator) {
+                                (None, Integrator::Evaluate) => (a, None),
                                 (None, _) => (x + dt * a, None),
                                 (Some(vs), integ) => {
                                     let v = slots[vs[k] as usize][[r, c]];
                                     let vn = v + dt * a;
                                     let xn = match integ {
                                         Integrator::SemiImplicitEuler => x + dt * vn,
-                                        Integrator::ForwardEuler => x + dt * v,
+                                        Integrator::ForwardEuler | Integrator::Evaluate => {
+                                            x + dt * v
+                                        }
                                     };
                                     (xn, Some(vn))
                                 }

@@ -12,6 +12,7 @@ pub mod ast;
 pub mod diagnostic;
 pub mod expand;
 pub mod expr;
+pub mod linear;
 pub mod module;
 pub mod parse;
 pub mod span;
@@ -30,6 +31,7 @@ pub fn check(file_name: &str, text: &str) -> Result<module::Module, Diagnostics>
     expand::expand(&ast, file.clone()).map_err(|errors| Diagnostics { file, errors })
 }
 pub mod codegen;
+pub mod equilibrium;
 pub mod interp;
 pub mod place;
 pub mod schedule;
@@ -43,6 +45,8 @@ pub struct Compiled {
     pub program: stencil::Program,
     /// Row buffers, stages and halo of the program.
     pub schedule: schedule::Schedule,
+    /// The kernels of each `solve` statement, in the module's order.
+    pub solves: Vec<equilibrium::Kernels>,
 }
 
 /// Compiles a model file through placement and scheduling.
@@ -57,10 +61,32 @@ pub fn compile(
         errors,
     })?;
     let schedule = schedule::Schedule::new(&program, strategy);
+    let mut solves = Vec::new();
+    for k in 0..module.solves.len() {
+        let kernels = equilibrium::kernels(&module, k, strategy).map_err(|errors| Diagnostics {
+            file: module.decl.file.clone(),
+            errors,
+        })?;
+        solves.push(kernels);
+    }
+    let mut schedule = schedule;
+    // The model and its solves' kernels exchange whole arrays: one halo for all.
+    let halo = solves
+        .iter()
+        .flat_map(|k| [&k.residual, &k.operator, &k.diagonal])
+        .map(|k| k.schedule.halo)
+        .fold(schedule.halo, usize::max);
+    schedule.halo = halo;
+    for k in &mut solves {
+        for kernel in [&mut k.residual, &mut k.operator, &mut k.diagonal] {
+            kernel.schedule.halo = halo;
+        }
+    }
     Ok(Compiled {
         module,
         program,
         schedule,
+        solves,
     })
 }
 
@@ -72,6 +98,12 @@ impl Compiled {
         source_path: Option<&str>,
         module_name: Option<&str>,
     ) -> proc_macro2::TokenStream {
-        codegen::generate(&self.program, &self.schedule, source_path, module_name)
+        codegen::generate(
+            &self.program,
+            &self.schedule,
+            source_path,
+            module_name,
+            &self.solves,
+        )
     }
 }

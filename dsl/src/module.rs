@@ -44,6 +44,8 @@ pub enum Role {
     SecondOrder,
     /// Prescribed by the scene.
     Input,
+    /// Determined by a `solve` statement (an equation without a time derivative).
+    Equilibrium,
 }
 
 /// What a storage slot (one scalar array) holds: the kernel contract's definition.
@@ -126,6 +128,9 @@ pub enum Integrator {
     ForwardEuler,
     /// `v += dt * a`, then `u += dt * v_new` (eqs 2.2.18-2.2.21 of the source document).
     SemiImplicitEuler,
+    /// `x = rate`: the value itself, no time step. The kernels of a `solve`
+    /// (residual, operator, diagonal) write their result over the unknown this way.
+    Evaluate,
 }
 
 impl Integrator {
@@ -134,6 +139,7 @@ impl Integrator {
         match self {
             Integrator::ForwardEuler => "forward_euler",
             Integrator::SemiImplicitEuler => "semi_implicit_euler",
+            Integrator::Evaluate => "evaluate",
         }
     }
 }
@@ -188,6 +194,47 @@ pub struct UpdateDef {
     pub span: Span,
 }
 
+/// The Krylov method a `solve` statement names with `by`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveMethod {
+    /// `by cg`: conjugate gradients, for a symmetric positive definite operator.
+    ConjugateGradients,
+    /// `by bicgstab`: BiCGStab, for one that is not symmetric.
+    BiCgStab,
+}
+
+impl SolveMethod {
+    /// The name a `by` clause uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolveMethod::ConjugateGradients => "cg",
+            SolveMethod::BiCgStab => "bicgstab",
+        }
+    }
+}
+
+/// A `solve` statement: the field that makes a residual zero.
+#[derive(Clone, Debug)]
+pub struct SolveDef {
+    /// The field solved for (index into `Module::fields`).
+    pub field: usize,
+    /// The Krylov method.
+    pub method: SolveMethod,
+    /// The residual `LHS - RHS`, one per component.
+    pub residual: Vec<SymId>,
+    /// Its linear part in the field (the residual less what does not depend on
+    /// the field), one per component: the operator, with the field's slots
+    /// standing for the vector it is applied to.
+    pub linear: Vec<SymId>,
+    /// The `let` components the field's value reaches, with their linear parts:
+    /// in the operator's module these replace their definitions.
+    pub linear_lets: Vec<(u32, SymId)>,
+    /// The `let` named by `traction`: the field's stress, zero beyond free sides.
+    pub traction: Option<usize>,
+    /// The whole `solve` statement.
+    pub span: Span,
+}
+
 /// What a model declares, the same in every stage after expansion: its name, the
 /// file, the grid spacings, parameters, switches, fields and their storage slots,
 /// and the names of its functions. [`Module`] and [`crate::stencil::Program`]
@@ -217,6 +264,7 @@ pub struct Declarations {
 }
 
 /// A checked model: what [`crate::expand`] makes of a model file.
+#[derive(Clone)]
 pub struct Module {
     /// What the model declares.
     pub decl: Declarations,
@@ -226,6 +274,8 @@ pub struct Module {
     pub let_comps: Vec<LetComp>,
     /// One update per evolved field.
     pub updates: Vec<UpdateDef>,
+    /// One solve per equilibrium field, in file order.
+    pub solves: Vec<SolveDef>,
     /// The arena every symbolic expression of the module lives in.
     pub arena: SymArena,
 }
@@ -255,6 +305,14 @@ impl Module {
             }
         }
         false
+    }
+
+    /// Each field with a stress (a `traction` clause on its update or its solve),
+    /// with the `let` that is the stress, in statement order.
+    pub fn tractions(&self) -> Vec<(usize, usize)> {
+        let updates = self.updates.iter().filter_map(|u| Some((u.field, u.traction?)));
+        let solves = self.solves.iter().filter_map(|s| Some((s.field, s.traction?)));
+        updates.chain(solves).collect()
     }
 
     /// Prints a symbolic expression with the model's names.

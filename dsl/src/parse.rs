@@ -85,7 +85,7 @@ fn check_repeated_clauses(file: &Pair<Rule>) -> Result<(), Diagnostic> {
     for update in file
         .clone()
         .into_inner()
-        .filter(|p| p.as_rule() == Rule::update_decl)
+        .filter(|p| matches!(p.as_rule(), Rule::update_decl | Rule::solve_decl))
     {
         let mut seen: Vec<(Rule, String, Span)> = Vec::new();
         for c in update.into_inner() {
@@ -482,9 +482,12 @@ fn rule_name(rule: Rule) -> &'static str {
         | Rule::let_decl
         | Rule::energy_decl
         | Rule::fn_decl
-        | Rule::update_decl => {
-            "a statement (grid, param, const, switch, field, input, let, energy, fn, update)"
+        | Rule::update_decl
+        | Rule::solve_decl => {
+            "a statement (grid, param, const, switch, field, input, let, energy, fn, update, solve)"
         }
+        Rule::kw_for => "`for FIELD`",
+        Rule::equilibrium => "`equilibrium`",
         Rule::by_clause
         | Rule::clamp_clause
         | Rule::irreversible_clause
@@ -595,6 +598,9 @@ fn is_keyword(rule: Rule) -> bool {
             | kw_then
             | kw_else
             | kw_not
+            | kw_solve
+            | kw_for
+            | kw_equilibrium
     )
 }
 
@@ -633,12 +639,16 @@ fn item(pair: Pair<Rule>) -> Item {
             let (location, _) = at_location(parts.next().unwrap());
             let order_pair = parts.next().unwrap();
             let order_span = span(&order_pair);
-            let order = significant(order_pair)
-                .next()
-                .unwrap()
-                .as_str()
-                .parse()
-                .unwrap_or(u32::MAX);
+            let order = if order_pair.as_rule() == Rule::equilibrium {
+                0
+            } else {
+                significant(order_pair)
+                    .next()
+                    .unwrap()
+                    .as_str()
+                    .parse()
+                    .unwrap_or(u32::MAX)
+            };
             let mut decl = FieldDecl {
                 name,
                 rank,
@@ -739,6 +749,29 @@ fn item(pair: Pair<Rule>) -> Item {
                 constraint_or_by(p, &mut decl);
             }
             Item::Update(decl)
+        }
+        Rule::solve_decl => {
+            let lhs = expr(parts.next().unwrap());
+            let rhs = expr(parts.next().unwrap());
+            let target = ident(parts.next().unwrap());
+            let mut decl = SolveDecl {
+                equation_span: lhs.span.join(target.span),
+                target,
+                lhs,
+                rhs,
+                method: None,
+                traction: None,
+                span: sp,
+            };
+            for p in parts {
+                let rule = p.as_rule();
+                let name = significant(p).next().map(ident);
+                match rule {
+                    Rule::by_clause => decl.method = name,
+                    _ => decl.traction = name,
+                }
+            }
+            Item::Solve(decl)
         }
         r => unreachable!("grammar: unexpected statement rule {r:?}"),
     }

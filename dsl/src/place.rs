@@ -54,6 +54,7 @@ pub fn place(module: &Module) -> Result<Program, Vec<Diagnostic>> {
             intermediates: Vec::new(),
             updates: Vec::new(),
             square_cell_nodes: Vec::new(),
+            derived: true,
         },
         inter_index: HashMap::new(),
         natural: HashMap::new(),
@@ -328,23 +329,21 @@ impl<'m> Placer<'m> {
         // cells outside a free high side otherwise see the strain of the
         // extrapolated halo, which nothing bounds, and a phase field driven by the
         // energy breaks there.)
-        let traction_of = self
-            .m
-            .updates
+        let tractions = self.m.tractions();
+        let traction_of = tractions
             .iter()
-            .find(|u| u.traction == Some(let_index))
+            .find(|(_, stress)| *stress == let_index)
             .or_else(|| {
                 if !is_energy {
                     return None;
                 }
-                self.m.updates.iter().find(|u| {
-                    u.traction.is_some()
-                        && self.m.any_leaf(&[value], |l| {
-                            matches!(l, SymLeaf::Slot(s) if self.m.decl.slots[*s as usize].field == u.field)
-                        })
+                tractions.iter().find(|(field, _)| {
+                    self.m.any_leaf(&[value], |l| {
+                        matches!(l, SymLeaf::Slot(s) if self.m.decl.slots[*s as usize].field == *field)
+                    })
                 })
             })
-            .map(|u| u.field);
+            .map(|(field, _)| *field);
         let placed = self.place(value, loc, 0, 0)?;
         let inter = Intermediate {
             name,

@@ -143,6 +143,9 @@ pub struct Program {
     /// needs `dx == dy` for the switches under which one of them is reached
     /// ([`Program::needs_square_cells`]).
     pub square_cell_nodes: Vec<StId>,
+    /// Whether the model offers its `let`s as derived quantities (a model's own
+    /// program does; the kernels of its solves do not).
+    pub derived: bool,
 }
 
 /// Per-slot, per-axis extent of the reads, as `(min, max)` offsets.
@@ -354,6 +357,7 @@ impl Program {
                 (Role::FirstOrder, _) => "evolved order 1",
                 (Role::SecondOrder, _) => "evolved order 2",
                 (Role::Input, _) => "input",
+                (Role::Equilibrium, _) => "equilibrium (solved for)",
             };
             let halo = halo[k];
             let _ = writeln!(

@@ -65,14 +65,33 @@ impl Reference {
     pub fn new(source: &str, model: &dyn Model<f64>) -> Self {
         let compiled = stagger_dsl::compile("model.pf", source, Strategy::Fused)
             .unwrap_or_else(|d| panic!("{d}"));
+        Reference::of_program(compiled.program, model)
+    }
+
+    /// The interpreter of kernel `which` (`residual`, `operator` or `diagonal`) of
+    /// solve `k` of `source`, beside `model`, that kernel as generated.
+    pub fn of_kernel(source: &str, k: usize, which: &str, model: &dyn Model<f64>) -> Self {
+        let compiled = stagger_dsl::compile("model.pf", source, Strategy::Fused)
+            .unwrap_or_else(|d| panic!("{d}"));
+        let kernels = compiled.solves.into_iter().nth(k).expect("a solve of that index");
+        let kernel = match which {
+            "residual" => kernels.residual,
+            "operator" => kernels.operator,
+            "diagonal" => kernels.diagonal,
+            other => panic!("no kernel `{other}`"),
+        };
+        Reference::of_program(kernel.program, model)
+    }
+
+    /// The interpreter of `program` with `model`'s state, parameters and switches.
+    pub fn of_program(program: stagger_dsl::stencil::Program, model: &dyn Model<f64>) -> Self {
         let grid = *model.grid();
         let fields = (0..model.info().slots.len())
             .map(|k| model.slot(k).cloned())
             .collect();
-        let mut free = vec![[false; 4]; compiled.program.decl.fields.len()];
+        let mut free = vec![[false; 4]; program.decl.fields.len()];
         for (t, name) in model.info().traction.iter().enumerate() {
-            if let Some(f) = compiled
-                .program
+            if let Some(f) = program
                 .decl
                 .fields
                 .iter()
@@ -83,7 +102,7 @@ impl Reference {
         }
         Reference {
             free,
-            program: compiled.program,
+            program,
             params: model.params(),
             switches: model.switches().to_vec(),
             spacing: [grid.dx, grid.dy],

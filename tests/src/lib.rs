@@ -22,6 +22,7 @@ stagger_macros::model!("tests/fixtures/models/prelude_names.pf");
 stagger_macros::model!("tests/fixtures/models/own_items.pf");
 stagger_macros::model!("tests/fixtures/models/stressed_plate.pf");
 stagger_macros::model!("tests/fixtures/models/ring_chains.pf");
+stagger_macros::model!("tests/fixtures/models/elastic_plate.pf");
 
 pub mod fuzz;
 pub mod harness;

@@ -56,3 +56,8 @@ fn fracture_generated_code_is_unchanged() {
 fn antiplane_generated_code_is_unchanged() {
     check("antiplane", &shipped("antiplane"), Strategy::Fused);
 }
+
+#[test]
+fn elastic_plate_solve_kernels_are_unchanged() {
+    check("elastic_plate", &small("elastic_plate"), Strategy::Fused);
+}

@@ -14,6 +14,7 @@ pub fn info_tokens(
     sched: &Schedule,
     source_path: Option<&str>,
     derived: &[usize],
+    solves: &[TokenStream],
 ) -> TokenStream {
     let name = &prog.decl.name;
     let doc = &prog.decl.doc;
@@ -36,6 +37,7 @@ pub fn info_tokens(
             SlotKind::State => quote! { rt::SlotKind::State },
             SlotKind::Velocity => quote! { rt::SlotKind::Velocity },
             SlotKind::Input => quote! { rt::SlotKind::Input },
+            SlotKind::Solved => quote! { rt::SlotKind::Solved },
         };
         let h = per_slot_halo[k];
         let doc = &field.doc;
@@ -72,6 +74,7 @@ pub fn info_tokens(
             traction: &[#(#traction),*],
             square_cells: &[#(#square),*],
             spacing: [#sx, #sy],
+            solves: &[#(#solves),*],
         };
     }
 }

@@ -176,6 +176,9 @@ pub fn update_row(
             };
             let mut v_pair = None;
             match &u.velocity {
+                None if u.integrator == Integrator::Evaluate => em
+                    .stmts
+                    .push(quote! { let #mutability #x_new = #rate_name; }),
                 None => em
                     .stmts
                     .push(quote! { let #mutability #x_new = #x + inv.dt * #rate_name; }),
@@ -195,7 +198,7 @@ pub fn update_row(
                             let #vmut #v_new = #v + inv.dt * #rate_name;
                             let #mutability #x_new = #x + inv.dt * #v_new;
                         }),
-                        Integrator::ForwardEuler => em.stmts.push(quote! {
+                        Integrator::ForwardEuler | Integrator::Evaluate => em.stmts.push(quote! {
                             let #mutability #x_new = #x + inv.dt * #v;
                             let #vmut #v_new = #v + inv.dt * #rate_name;
                         }),
@@ -542,7 +545,7 @@ pub fn sweep_band(
     // The x sides of the boundary rules, on each row of the new state as it is
     // written (rt::boundary::RowFills).
     let evolved: Vec<usize> = (0..prog.decl.slots.len())
-        .filter(|&k| prog.decl.slots[k].kind != crate::module::SlotKind::Input)
+        .filter(|&k| prog.decl.slots[k].kind.is_stepped())
         .collect();
     let edge_fills: Vec<TokenStream> = evolved
         .iter()

@@ -22,6 +22,7 @@ mod kernel;
 mod liveness;
 mod model_type;
 pub mod names;
+mod solves;
 mod step;
 mod storage;
 
@@ -79,8 +80,10 @@ pub fn generate(
     sched: &Schedule,
     source_path: Option<&str>,
     module_name: Option<&str>,
+    solve_kernels: &[crate::equilibrium::Kernels],
 ) -> TokenStream {
     let names = ModelNames::new(prog);
+    let solves = solves::solves(prog, solve_kernels);
     let g = generics(&names);
     let step = Step::new(prog, sched, &names, &g);
     let free = FreeSides::new(prog);
@@ -92,8 +95,17 @@ pub fn generate(
         &free.bind,
         &free.arg,
     );
-    let model = model_type(prog, &names, &g, &step, &free, &storage.advance);
-    let info = info::info_tokens(prog, sched, source_path, &step.derived_list);
+    let model = model_type(
+        prog,
+        &names,
+        &g,
+        &step,
+        &free,
+        &storage.advance,
+        &solves.method,
+    );
+    let info = info::info_tokens(prog, sched, source_path, &step.derived_list, &solves.info);
+    let solve_modules = &solves.modules;
     let params = info::params_tokens(prog, &names);
 
     let mod_name = field_name(module_name.unwrap_or(&prog.decl.name));
@@ -103,7 +115,14 @@ pub fn generate(
     // Which slots each specialisation allocates.
     let used_rows: Vec<TokenStream> = switch_settings(n_sw)
         .map(|switches| {
-            let used = used_with_derived(prog, &switches, &step.derived_list);
+            let mut used = used_with_derived(prog, &switches, &step.derived_list);
+            // The kernels of the solves read the model's arrays (a body force
+            // only the equilibrium reads): the model holds them.
+            for k in solve_kernels.iter().flat_map(|k| [&k.residual, &k.operator, &k.diagonal]) {
+                for (u, v) in used.iter_mut().zip(k.program.used_slots(&switches)) {
+                    *u |= v;
+                }
+            }
             quote! { [#(#used),*] }
         })
         .collect();
@@ -158,6 +177,8 @@ pub fn generate(
             #sweep
 
             #model
+
+            #solve_modules
         }
     }
 }

@@ -74,6 +74,7 @@ pub fn model_type(
     step: &Step,
     free: &FreeSides,
     advance: &TokenStream,
+    solve_method: &TokenStream,
 ) -> TokenStream {
     let n_sw = prog.decl.switches.len();
     let type_name = names.type_name.clone();
@@ -256,6 +257,7 @@ pub fn model_type(
             if self.edges_done { self.edges.as_ref() } else { None }
         }
         #free_methods
+        #solve_method
         fn derived(&self, index: usize, t: f64) -> rt::ndarray::Array2<T> {
             let inv = invariants #args(&self.params, &self.grid, t, 0.0);
             let (nx, ny) = (self.grid.nx, self.grid.ny);

@@ -48,7 +48,7 @@ impl Step {
             .intermediates
             .iter()
             .enumerate()
-            .filter(|(_, i)| matches!(i.origin, Origin::Let(_)))
+            .filter(|(_, i)| prog.derived && matches!(i.origin, Origin::Let(_)))
             .map(|(k, _)| k)
             .collect();
         let derived: Vec<RowFn> = derived_list

@@ -5,7 +5,6 @@
 //! state into bands and sweeps them in parallel.
 
 use super::names::ModelNames;
-use crate::module::SlotKind;
 use crate::schedule::InPlace;
 use crate::stencil::Program;
 use proc_macro2::{Literal, TokenStream};
@@ -33,7 +32,7 @@ impl Storage {
     ) -> Storage {
         let slot_fields: Vec<_> = names.slots.clone();
         let evolved: Vec<usize> = (0..prog.decl.slots.len())
-            .filter(|&k| prog.decl.slots[k].kind != SlotKind::Input)
+            .filter(|&k| prog.decl.slots[k].kind.is_stepped())
             .collect();
         let in_place_slots: Vec<usize> = evolved
             .iter()
@@ -44,6 +43,16 @@ impl Storage {
             .iter()
             .map(|&k| slot_fields[k].clone())
             .collect();
+        // A model that evolves nothing (its fields are all solved for) has no
+        // array in a band: a marker keeps the band's parameters used.
+        let (band_marker, band_marker_init) = if in_place_fields.is_empty() {
+            (
+                quote! { _float: std::marker::PhantomData<&'a mut T>, },
+                quote! { _float: std::marker::PhantomData, },
+            )
+        } else {
+            (TokenStream::new(), TokenStream::new())
+        };
         let read_fields: Vec<_> = (0..prog.decl.slots.len())
             .filter(|&k| plan[k].is_none())
             .map(|k| slot_fields[k].clone())
@@ -150,6 +159,7 @@ impl Storage {
                 j0: usize,
                 j1: usize,
                 #(#in_place_fields: rt::bands::InPlace<'a, T>,)*
+                #band_marker
             }
         };
         let advance = quote! {
@@ -181,6 +191,7 @@ impl Storage {
                         j0,
                         j1,
                         #(#band_rows)*
+                        #band_marker_init
                     };
                     sweep_band #args(&now, &inv, #free_arg nx, stride, edges, rings, band)
                 });

@@ -123,7 +123,7 @@ impl Expander<'_> {
                     self.fn_decls.push(f);
                     self.fn_state.push(Lazy::Pending);
                 }
-                Item::Update(_) => {}
+                Item::Update(_) | Item::Solve(_) => {}
             }
         }
         // Without a grid statement the spacings keep their default names.
@@ -173,6 +173,7 @@ impl Expander<'_> {
         let index = self.module.decl.fields.len();
         self.define(&f.name, Symbol::Field(index));
         let role = match f.order {
+            0 => Role::Equilibrium,
             1 => Role::FirstOrder,
             2 => Role::SecondOrder,
             _ => {
@@ -222,14 +223,12 @@ impl Expander<'_> {
             .help("guard the terms that use the field instead: (if s then ... else 0)");
             self.error(d);
         }
-        let slots = self.add_slots(
-            index,
-            &f.name.name,
-            f.rank,
-            f.location,
-            SlotKind::State,
-            None,
-        );
+        let kind = if role == Role::Equilibrium {
+            SlotKind::Solved
+        } else {
+            SlotKind::State
+        };
+        let slots = self.add_slots(index, &f.name.name, f.rank, f.location, kind, None);
         let velocity = match (&f.velocity, role) {
             (Some(v), Role::SecondOrder) => {
                 self.define(v, Symbol::Velocity(index));

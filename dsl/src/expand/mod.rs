@@ -22,6 +22,7 @@ mod declare;
 mod derivative;
 mod expr;
 mod names;
+mod solve;
 mod update;
 mod values;
 
@@ -139,6 +140,7 @@ impl<'a> Expander<'a> {
                 lets: Vec::new(),
                 let_comps: Vec::new(),
                 updates: Vec::new(),
+                solves: Vec::new(),
                 arena: {
                     let mut a = SymArena::new();
                     a.leaves_by_span = true;

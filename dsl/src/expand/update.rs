@@ -60,6 +60,21 @@ impl Expander<'_> {
             self.error(d);
             return;
         }
+        if field.role == Role::Equilibrium {
+            let d = Diagnostic::new(
+                ErrorKind::Role,
+                u.target.span,
+                format!(
+                    "`{}` is an equilibrium field: its `solve` statement determines it, so it has no update rule",
+                    field.name
+                ),
+            )
+            .label("update rule for an equilibrium field")
+            .note(field.span, "declared `equilibrium` here")
+            .help("declare it with `order 1` (or `order 2`) to evolve it in time instead");
+            self.error(d);
+            return;
+        }
         if let Some(prev) = updated.get(&field_index) {
             let d = Diagnostic::new(
                 ErrorKind::Duplicate,

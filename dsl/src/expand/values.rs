@@ -34,8 +34,27 @@ impl Expander<'_> {
                 self.update(u, &mut updated);
             }
         }
+        let mut solved: HashMap<usize, Span> = HashMap::new();
+        for item in &model.items {
+            if let Item::Solve(s) = item {
+                self.solve(s, &mut solved);
+            }
+        }
         for (index, f) in self.module.decl.fields.clone().iter().enumerate() {
-            if f.role != Role::Input && !updated.contains_key(&index) {
+            if f.role == Role::Equilibrium && !solved.contains_key(&index) {
+                let d = Diagnostic::new(
+                    ErrorKind::Role,
+                    f.span,
+                    format!("equilibrium field `{}` has no `solve` statement", f.name),
+                )
+                .label("declared here")
+                .help(format!(
+                    "add `solve ... = 0 for {}` (the equation that determines it)",
+                    f.name
+                ));
+                self.error(d);
+            }
+            if matches!(f.role, Role::FirstOrder | Role::SecondOrder) && !updated.contains_key(&index) {
                 let primes = if f.role == Role::SecondOrder {
                     "''"
                 } else {
@@ -67,7 +86,7 @@ impl Expander<'_> {
                 format!("model `{}` evolves no field", model.name.name),
             )
             .label("a model with nothing to step")
-            .help("declare a `field` and give it an `update`");
+            .help("declare a `field` and give it an `update` (or a `solve`)");
             self.error(d);
         }
     }

@@ -25,7 +25,6 @@
 //! than to lines the processor must fetch first only to overwrite them.
 
 use super::{Stage, direct_accesses, update_roots};
-use crate::module::SlotKind;
 use crate::stencil::{Access, Program, StId};
 
 /// How a band overwrites one slot in place.
@@ -47,7 +46,7 @@ pub fn plan(prog: &Program, buffered: &[bool], stages: &[Stage]) -> Vec<Option<I
     let roots = update_roots(prog);
     (0..prog.decl.slots.len() as u32)
         .map(|slot| {
-            if prog.decl.slots[slot as usize].kind == SlotKind::Input {
+            if !prog.decl.slots[slot as usize].kind.is_stepped() {
                 return None;
             }
             let mut update = Vec::new();

@@ -99,6 +99,31 @@ impl Boundaries {
         }
     }
 
+    /// The interior points of slot `k` (as `field` is shaped) that its rules
+    /// write: points the boundary determines, not free unknowns of a solve (a held
+    /// boundary line, the ghost column of a mirror about the first cell centres).
+    /// Row-major over the interior, `j * nx + i`.
+    pub fn determined<T: Real>(&self, k: usize, field: &crate::field::Field<T>, grid: &crate::grid::Grid) -> Vec<bool> {
+        let (nx, ny, h) = (grid.nx, grid.ny, field.halo());
+        let stride = nx + 2 * h;
+        let mut out = vec![false; nx * ny];
+        if k >= self.rules.len() {
+            return out;
+        }
+        for p in self.plan(k, Shape::of(field, grid)).written() {
+            let (r, c) = (p / stride, p % stride);
+            if (h..h + ny).contains(&r) && (h..h + nx).contains(&c) {
+                out[(r - h) * nx + (c - h)] = true;
+            }
+        }
+        out
+    }
+
+    /// Whether slot `k` has a `Hold` side (a held displacement, a prescribed value).
+    pub fn holds(&self, k: usize) -> bool {
+        self.rules.get(k).is_some_and(|r| r.contains(&Rule::Hold))
+    }
+
     /// The plan of slot `k` for a field of this shape: the kept one, or a new one
     /// for a field of another shape.
     fn plan(&self, k: usize, shape: Shape) -> Cow<'_, Plan> {

@@ -30,7 +30,9 @@ pub mod traction;
 
 pub use field::Field;
 pub use grid::{Grid, Location};
-pub use model::{DerivedInfo, Model, ModelInfo, ParamInfo, SlotInfo, SlotKind, SwitchInfo};
+pub use model::{
+    DerivedInfo, Model, ModelInfo, ParamInfo, SlotInfo, SlotKind, SolveInfo, SwitchInfo,
+};
 pub use real::Real;
 pub use traction::FreeSides;
 

@@ -20,6 +20,32 @@ pub enum SlotKind {
     Velocity,
     /// A component of an input (prescribed by the scene).
     Input,
+    /// A component of a field given by an equation without a time derivative (an
+    /// equilibrium): solved for before the step, which reads it and does not write it.
+    Solved,
+}
+
+impl SlotKind {
+    /// Whether the step writes the slot: a component of an evolved field or of its
+    /// velocity.
+    pub fn is_stepped(self) -> bool {
+        matches!(self, SlotKind::State | SlotKind::Velocity)
+    }
+}
+
+/// A field the model solves for (`solve ... = 0 for u` in the model file).
+#[derive(Debug)]
+pub struct SolveInfo {
+    /// The field solved for.
+    pub field: &'static str,
+    /// Its slots (indices into [`ModelInfo::slots`]), in component order.
+    pub slots: &'static [usize],
+    /// The Krylov method the model file names: `cg` or `bicgstab`.
+    pub method: &'static str,
+    /// The `solve` statement, as the model file writes it (for messages).
+    pub statement: &'static str,
+    /// Its line in the model file.
+    pub line: usize,
 }
 
 /// A runtime parameter of the model (`param` in the model file).
@@ -100,6 +126,9 @@ pub struct ModelInfo {
     pub square_cells: &'static [bool],
     /// Names the model gives the grid spacings.
     pub spacing: [&'static str; 2],
+    /// The fields given by an equilibrium, solved for (in this order) before each
+    /// step ([`Model::solve_kernels`]).
+    pub solves: &'static [SolveInfo],
 }
 
 impl ModelInfo {
@@ -175,6 +204,14 @@ pub trait Model<T: Real>: Send + Sync {
     /// The row fills the last step applied to every row of the current state, if
     /// nothing has written the state since ([`Model::slot_mut`] and the like).
     fn rows_filled(&self) -> Option<&Arc<RowFills>> {
+        None
+    }
+
+    /// The generated kernels of solve `k` (an index into `info().solves`), built
+    /// for this model's grid and switches: its residual, the operator (the
+    /// residual's linear part) and the operator's diagonal, each a model whose step
+    /// writes its result over the unknown's slots ([`crate::solve::equilibrium`]).
+    fn solve_kernels(&self, _k: usize) -> Option<crate::solve::equilibrium::Kernels<T>> {
         None
     }
 

@@ -184,6 +184,30 @@ impl Plan {
         }
     }
 
+    /// Every array position the plan writes (halo points, and interior points a
+    /// rule determines: a held boundary line, a mirror's ghost column), unsorted.
+    pub(crate) fn written(&self) -> Vec<usize> {
+        let spans = |f: &Fill| match *f {
+            Fill::From { dst, len, .. } | Fill::Held { dst, len, .. } | Fill::Zero { dst, len } => {
+                (dst, len)
+            }
+            Fill::Line { dst, .. } => (dst, 1),
+        };
+        let mut out = Vec::new();
+        for j in 0..self.shape.ny {
+            let base = self.shape.flat((-self.shape.halo, j));
+            for f in &self.row {
+                let (dst, len) = spans(f);
+                out.extend(base + dst..base + dst + len);
+            }
+        }
+        for f in &self.rest {
+            let (dst, len) = spans(f);
+            out.extend(dst..dst + len);
+        }
+        out
+    }
+
     /// Fills the field's points (with `rows`, the x sides too); `held` is the
     /// captured array of a field with a `Hold` side (same shape).
     pub(crate) fn run<T: Real>(&self, f: &mut Field<T>, held: Option<&[f64]>, rows: bool) {

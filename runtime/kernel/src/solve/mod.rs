@@ -19,6 +19,7 @@
 
 pub mod bicgstab;
 pub mod cg;
+pub mod equilibrium;
 pub mod multigrid;
 pub mod precondition;
 pub mod vector;

@@ -1,0 +1,197 @@
+//! `solve` statements: the residual of an equilibrium field, checked linear in
+//! the field, with its linear part (the operator), method and `traction` clause.
+
+use super::*;
+use crate::linear::LinearPart;
+
+impl Expander<'_> {
+    pub(super) fn solve(&mut self, s: &ast::SolveDecl, solved: &mut HashMap<usize, Span>) {
+        let field_index = match self.names.get(&s.target.name).copied() {
+            Some((Symbol::Field(f), _)) => f,
+            Some((sym, def_span)) => {
+                let d = Diagnostic::new(
+                    ErrorKind::Role,
+                    s.target.span,
+                    format!(
+                        "`{}` is {} and cannot be solved for",
+                        s.target.name,
+                        sym.describe()
+                    ),
+                )
+                .label("`solve ... for` names an `equilibrium` field")
+                .note(def_span, "declared here");
+                self.error(d);
+                return;
+            }
+            None => {
+                let d = self.unknown(&s.target, "field");
+                self.error(d);
+                return;
+            }
+        };
+        let field = self.module.decl.fields[field_index].clone();
+        if field.role != Role::Equilibrium {
+            let what = match field.role {
+                Role::Input => "an input: the scene prescribes it",
+                _ => "evolved in time by its update",
+            };
+            let d = Diagnostic::new(
+                ErrorKind::Role,
+                s.target.span,
+                format!("`{}` is {what}, so no `solve` determines it", field.name),
+            )
+            .label("not an equilibrium field")
+            .note(field.span, "declared here")
+            .help(format!(
+                "declare it `field {}: {} @ {}, equilibrium`",
+                field.name,
+                field.rank.keyword(),
+                field.location.keyword()
+            ));
+            self.error(d);
+            return;
+        }
+        if let Some(prev) = solved.get(&field_index) {
+            let d = Diagnostic::new(
+                ErrorKind::Duplicate,
+                s.target.span,
+                format!("`{}` has two `solve` statements", field.name),
+            )
+            .label("second solve")
+            .note(*prev, "first solve here");
+            self.error(d);
+            return;
+        }
+        solved.insert(field_index, s.target.span);
+        let method = match s.method.as_ref().map(|m| m.name.as_str()) {
+            None | Some("cg") => SolveMethod::ConjugateGradients,
+            Some("bicgstab") => SolveMethod::BiCgStab,
+            Some(other) => {
+                let d = Diagnostic::new(
+                    ErrorKind::Invalid,
+                    s.method.as_ref().unwrap().span,
+                    format!("no solver `{other}`"),
+                )
+                .label("unknown solver")
+                .help("`by cg` (conjugate gradients, a symmetric operator) or `by bicgstab` (any)");
+                self.error(d);
+                return;
+            }
+        };
+        let (Ok(lhs), Ok(rhs)) = (self.expand(&s.lhs), self.expand(&s.rhs)) else {
+            return;
+        };
+        for (side, v) in [(&s.lhs, &lhs), (&s.rhs, &rhs)] {
+            // `= 0` is a zero of any rank.
+            let zero = v.rank == Rank::Scalar && self.module.arena.is_num(v.comps[0], 0.0);
+            if v.rank != field.rank && !zero {
+                let d = Diagnostic::new(
+                    ErrorKind::Rank,
+                    side.span,
+                    format!(
+                        "`{}` is a {} but this side of its equation is a {}",
+                        field.name,
+                        field.rank.keyword(),
+                        v.rank.keyword()
+                    ),
+                )
+                .label(format!("this is a {}", v.rank.keyword()));
+                self.error(d);
+                return;
+            }
+        }
+        let n = field.slots.len();
+        let comp = |v: &Value, k: usize| if v.comps.len() == n { v.comps[k] } else { v.comps[0] };
+        let residual: Vec<SymId> = (0..n)
+            .map(|k| {
+                let (a, b) = (comp(&lhs, k), comp(&rhs, k));
+                self.module
+                    .arena
+                    .with_span(s.equation_span, |ar| ar.sub(a, b))
+            })
+            .collect();
+        let let_values = self.module.let_values();
+        let mut lp = LinearPart::new(
+            &mut self.module.arena,
+            &let_values,
+            &field.slots,
+            &field.name,
+        );
+        let mut linear = Vec::new();
+        let mut failed = None;
+        for &r in &residual {
+            match lp.of(r) {
+                Ok(l) => linear.push(l),
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
+            }
+        }
+        let linear_lets = std::mem::take(&mut lp.lets);
+        if let Some(e) = failed {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                e.span,
+                format!(
+                    "the equation for `{}` is not linear in it: this is {}",
+                    field.name, e.what
+                ),
+            )
+            .label("not linear")
+            .note(s.equation_span, "the equation")
+            .help("the solver takes a residual linear in the field (an elastic equilibrium, an implicit diffusion); move what is nonlinear into the terms it does not read");
+            self.error(d);
+            return;
+        }
+        for (k, &l) in linear.iter().enumerate() {
+            if self.module.arena.is_num(l, 0.0) {
+                let slot = &self.module.decl.slots[field.slots[k] as usize].name;
+                let d = Diagnostic::new(
+                    ErrorKind::Invalid,
+                    s.equation_span,
+                    if n == 1 {
+                        format!(
+                            "the equation does not involve `{}`: nothing determines it",
+                            field.name
+                        )
+                    } else {
+                        format!(
+                            "component `{slot}` of the equation does not involve `{}`: nothing determines it",
+                            field.name
+                        )
+                    },
+                )
+                .label("nothing here restores the field")
+                .help(format!(
+                    "the equation must read `{}`, e.g. `solve div(sigma) = 0 for {}` with `sigma` a stress of its strain",
+                    field.name, field.name
+                ));
+                self.error(d);
+                return;
+            }
+        }
+        let traction = s.traction.as_ref().and_then(|name| self.traction_let(name));
+        if let (Some(k), Some(name)) = (traction, &s.traction)
+            && !self.reads_let(&residual, k)
+        {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                name.span,
+                format!("this equation does not read `{}`", name.name),
+            )
+            .label("not in the equation")
+            .help("`traction s` zeroes the stress `s` the equation differences beyond free sides: name the `let` inside `div(...)`");
+            self.error(d);
+        }
+        self.module.solves.push(SolveDef {
+            field: field_index,
+            method,
+            residual,
+            linear,
+            linear_lets,
+            traction,
+            span: s.span,
+        });
+    }
+}

@@ -1,6 +1,7 @@
 //! The shipped models: `fracture.pf` (the thesis' phase-field crack model) compiled
 //! by the macro, the stability limits of its explicit scheme, and a hand-written
-//! kernel of the same scheme for tests and benchmarks.
+//! kernel of the same scheme for tests and benchmarks; `antiplane.pf` and
+//! `fracture_static.pf` (the same phase field with the elasticity at equilibrium).
 
 #![warn(missing_docs)]
 stagger_macros::model!("fracture.pf");
@@ -12,6 +13,9 @@ stagger_macros::model!(
 
 // The second shipped variant: only a model file (models/antiplane.pf).
 stagger_macros::model!("antiplane.pf");
+
+// Chapter 2's model with the elasticity at equilibrium (models/fracture_static.pf).
+stagger_macros::model!("fracture_static.pf");
 
 pub mod handwritten;
 pub mod naive;
@@ -33,5 +37,6 @@ pub fn entries() -> Vec<ModelEntry> {
             stability: Some(stability::report),
         },
         stagger_app::model_entry!(antiplane),
+        stagger_app::model_entry!(fracture_static),
     ]
 }

@@ -8,10 +8,10 @@
 
 use std::f64::consts::PI;
 use stagger_runtime::boundary::{Boundaries, Rule};
-use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Trouble};
+use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning, Trouble};
 use stagger_runtime::solve::{Failure, Settings};
 use stagger_runtime::{FreeSides, Grid, Model};
-use stagger_tests::elastic_plate;
+use stagger_tests::{elastic_plate, fracture_static, poisson};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
 
 /// Rules for every slot: `u` by `u_rule`, the inputs copied outward.
@@ -34,15 +34,19 @@ fn options(tolerance: f64) -> Options {
     }
 }
 
-/// Each kernel's step from a random state, beside the interpreter of the same
-/// kernel's IR: the same operations in the same order, so the same bits.
-#[test]
-fn solve_kernels_match_interpreter_bitwise() {
-    let grid = Grid::new(17, 13, 0.1, 0.12);
-    let mut model = elastic_plate::ElasticPlate::<f64>::new(grid);
-    model.params.lambda = 1.7;
-    model.params.mu = 0.6;
-    let kernels = model.solve_kernels(0).expect("the plate has one solve");
+fn multigrid(tolerance: f64) -> Options {
+    Options {
+        preconditioner: Preconditioning::Multigrid,
+        ..options(tolerance)
+    }
+}
+
+/// Each kernel's step of `model` from a random state, beside the interpreter of
+/// the same kernel's IR: the same operations in the same order, so the same bits.
+fn assert_kernels_bitwise(model: &dyn Model<f64>, source: &str, range: &dyn Fn(&str) -> (f64, f64)) {
+    let grid = *model.grid();
+    let kernels = model.solve_kernels(0).expect("a model with a solve");
+    let unknown: Vec<usize> = model.info().solves[0].slots.to_vec();
     for (which, mut kernel) in [
         ("residual", kernels.residual),
         ("operator", kernels.operator),
@@ -51,24 +55,40 @@ fn solve_kernels_match_interpreter_bitwise() {
         for (k, v) in model.params().into_iter().enumerate() {
             kernel.set_param(k, v);
         }
-        randomize(&mut *kernel, &mut Rng::new(7), &|_| (-1.0, 1.0));
+        randomize(&mut *kernel, &mut Rng::new(7), range);
         let bcs = periodic(&*kernel);
         bcs.apply(&mut *kernel);
-        let mut reference = Reference::of_kernel(elastic_plate::SOURCE, 0, which, &*kernel);
+        let mut reference = Reference::of_kernel(source, 0, which, &*kernel);
         reference.apply(&bcs, &grid);
         kernel.step(0.0, 0.0);
         reference.step(0.0, 0.0);
-        let mut compared = 0;
-        for (s, info) in kernel.info().slots.iter().enumerate() {
-            if info.field != "u" {
-                continue;
-            }
+        for &s in &unknown {
+            let name = kernel.info().slots[s].name;
             let (a, b) = (kernel.slot(s).unwrap(), reference.fields[s].as_ref().unwrap());
-            assert!(a.interior().iter().all(|v| v.is_finite()), "{which}: {}", info.name);
-            assert_eq!(max_diff(a, b), 0.0, "{which} kernel, slot {}", info.name);
-            compared += 1;
+            assert!(a.interior().iter().all(|v| v.is_finite()), "{which}: {name}");
+            assert_eq!(max_diff(a, b), 0.0, "{which} kernel, slot {name}");
         }
-        assert_eq!(compared, 2, "{which}: both components of u compared");
+        assert_eq!(unknown.len(), 2, "{which}: both components of u compared");
+    }
+}
+
+#[test]
+fn solve_kernels_match_interpreter_bitwise() {
+    let grid = Grid::new(17, 13, 0.1, 0.12);
+    let mut plate = elastic_plate::ElasticPlate::<f64>::new(grid);
+    plate.params.lambda = 1.7;
+    plate.params.mu = 0.6;
+    assert_kernels_bitwise(&plate, elastic_plate::SOURCE, &|_| (-1.0, 1.0));
+    // The quasi-static fracture model, every setting of its switches.
+    let square = Grid::new(17, 13, 0.1, 0.1);
+    for bits in 0..8u32 {
+        let switches: Vec<bool> = (0..3).map(|k| bits & (1 << k) != 0).collect();
+        let m = fracture_static::build::<f64>(square, &switches);
+        assert_kernels_bitwise(&*m, fracture_static::SOURCE, &|name| match name {
+            "phi" => (0.0, 1.0),
+            "dT" => (0.0, 0.01),
+            _ => (-0.05, 0.05),
+        });
     }
 }
 
@@ -92,8 +112,9 @@ fn manufactured(lambda: f64, mu: f64, x: f64, y: f64) -> ([f64; 2], [f64; 2]) {
 }
 
 /// The largest error of the solved displacement against the manufactured one on
-/// an `n` by `n` grid of the unit square, every side held at the exact values.
-fn manufactured_error(n: usize) -> f64 {
+/// an `n` by `n` grid of the unit square, every side held at the exact values,
+/// and the iterations the solve took.
+fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
     let (lambda, mu) = (1.5, 0.8);
     let h = 1.0 / n as f64;
     let grid = Grid::new(n, n, h, h);
@@ -115,26 +136,114 @@ fn manufactured_error(n: usize) -> f64 {
     }
     bcs.apply(&mut m);
     let mut eq = Equilibrium::new(&m, 0).unwrap();
-    let report = eq.solve(&mut m, &bcs, 0.0, &options(1e-11)).unwrap();
+    let report = eq
+        .solve(&mut m, &bcs, 0.0, options)
+        .unwrap_or_else(|e| panic!("n = {n}: {e}"));
     assert_eq!(report.modes, 0, "held sides leave no rigid-body mode");
     assert!(report.equilibrium <= 1e-10, "equilibrium residual {}", report.equilibrium);
-    ["u.x", "u.y"]
+    let error = ["u.x", "u.y"]
         .iter()
         .zip(&exact)
         .map(|(s, e)| max_diff(m.field(s).unwrap(), e))
-        .fold(0.0, f64::max)
+        .fold(0.0, f64::max);
+    (error, report.iterations)
 }
 
 #[test]
 fn manufactured_plate_converges_at_second_order() {
-    let errors: Vec<f64> = [16, 32, 64].iter().map(|&n| manufactured_error(n)).collect();
-    eprintln!("manufactured plate: max errors at n = 16, 32, 64: {errors:?}");
+    let runs: Vec<(f64, usize)> = [16, 32, 64]
+        .iter()
+        .map(|&n| manufactured_error(n, &options(1e-11)))
+        .collect();
+    let errors: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    eprintln!("manufactured plate: max errors at n = 16, 32, 64: {errors:?} (Jacobi-CG iterations {:?})", runs.iter().map(|r| r.1).collect::<Vec<_>>());
     for w in errors.windows(2) {
         let order = (w[0] / w[1]).log2();
         // Second order in space: halving h divides the error by 4; 1.9 allows the
         // pre-asymptotic terms at n = 16.
         assert!(order > 1.9, "order {order:.2} between successive grids: {errors:?}");
     }
+}
+
+/// The iterations of a Poisson solve (`tests/fixtures/models/poisson.pf`, cells,
+/// zero on the sides by an odd mirror about the boundary line) on an `n` by `n`
+/// grid of the unit square, and the largest error against the manufactured
+/// `c = e^x sin(pi x) sin(pi y)` (not an eigenvector of the discrete Laplacian,
+/// which conjugate gradients would solve in one iteration).
+fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
+    let h = 1.0 / n as f64;
+    let grid = Grid::new(n, n, h, h);
+    let mut m = poisson::Poisson::<f64>::new(grid);
+    m.field_mut("f")
+        .unwrap()
+        .fill_with(&grid, |x, y| {
+            x.exp() * (PI * y).sin() * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
+        });
+    let mirror = Rule::Mirror {
+        odd: true,
+        plane: stagger_runtime::boundary::Plane::Vertex,
+    };
+    let rules = m
+        .info()
+        .slots
+        .iter()
+        .map(|s| if s.field == "c" { [mirror; 4] } else { [Rule::Copy; 4] })
+        .collect();
+    let mut bcs = Boundaries::new(rules);
+    bcs.capture(&m);
+    bcs.apply(&mut m);
+    let mut eq = Equilibrium::new(&m, 0).unwrap();
+    let report = eq
+        .solve(&mut m, &bcs, 0.0, options)
+        .unwrap_or_else(|e| panic!("n = {n}: {e}"));
+    let c = m.field("c").unwrap();
+    let mut err = 0.0_f64;
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = grid.position(stagger_runtime::Location::Cell, i as isize, j as isize);
+            let exact = x.exp() * (PI * x).sin() * (PI * y).sin();
+            err = err.max((c.get(i as isize, j as isize) - exact).abs());
+        }
+    }
+    (err, report.iterations)
+}
+
+/// Multigrid preconditioning of a Poisson solve: the same solution in
+/// iterations that do not grow with the grid, where Jacobi's grow as its side.
+#[test]
+fn multigrid_iterations_stay_flat_for_poisson() {
+    let (mut jacobi, mut mg, mut errors) = (Vec::new(), Vec::new(), Vec::new());
+    for n in [32, 64, 128, 256] {
+        let (ej, ij) = poisson_solve(n, &options(1e-10));
+        let (em, im) = poisson_solve(n, &multigrid(1e-10));
+        assert!((ej - em).abs() <= 1e-6 * ej, "n = {n}: errors {ej:e} and {em:e}");
+        jacobi.push(ij);
+        mg.push(im);
+        errors.push(em);
+    }
+    eprintln!("poisson: errors {errors:?}; iterations at n = 32..256: Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}");
+    assert!(jacobi[3] >= 6 * jacobi[0], "Jacobi {jacobi:?}");
+    assert!(mg[3] <= mg[0] + 8, "multigrid {mg:?}");
+}
+
+/// Multigrid preconditioning of the plate gives the same solution as Jacobi's.
+/// Its iterations are not flat here: the strain of eqs 2.2.4-2.2.6 (averaged
+/// differences over a cell) does not see a checkerboard of the displacement, so
+/// the operator has a branch of near-zero-energy, high-frequency (hourglass)
+/// modes that a pointwise smoother cannot damp and a coarse grid cannot
+/// represent. The test records the counts and asserts the solution.
+#[test]
+fn multigrid_solves_the_plate_to_the_same_solution() {
+    let (mut jacobi, mut mg) = (Vec::new(), Vec::new());
+    for n in [16, 32, 64] {
+        let (ej, ij) = manufactured_error(n, &options(1e-10));
+        let (em, im) = manufactured_error(n, &multigrid(1e-10));
+        // Both solve the same discrete problem to 1e-10 of the forces.
+        assert!((ej - em).abs() <= 1e-6 * ej, "n = {n}: errors {ej:e} and {em:e}");
+        jacobi.push(ij);
+        mg.push(im);
+    }
+    eprintln!("plate iterations at n = 16, 32, 64: Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}");
 }
 
 /// A plate free on every side, heated uniformly (a thermal trace strain `theta`
@@ -220,4 +329,66 @@ fn a_solve_that_does_not_converge_says_so_and_keeps_the_state() {
     assert!(text.contains("solve div(sigma) + b = 0 for u"), "{text}");
     assert!(text.contains("iteration cap"), "{text}");
     assert_eq!(max_diff(m.field("u.x").unwrap(), &before), 0.0, "state kept");
+}
+
+/// `|y.Ax - x.Ay| / |y.Ax|` for random `x`, `y` and the operator kernel of
+/// `model`'s solve on periodic sides (the model's own state otherwise).
+fn asymmetry(model: &dyn Model<f64>) -> f64 {
+    use stagger_runtime::solve::vector::dot;
+    let grid = *model.grid();
+    let n = grid.nx * grid.ny;
+    let mut op = model.solve_kernels(0).unwrap().operator;
+    for (k, v) in model.params().into_iter().enumerate() {
+        op.set_param(k, v);
+    }
+    for k in 0..model.info().slots.len() {
+        if let (Some(a), Some(b)) = (model.slot(k), op.slot_mut(k)) {
+            b.array_mut().assign(a.array());
+        }
+    }
+    let bcs = periodic(&*op);
+    let unknown = model.info().solves[0].slots;
+    let mut apply = |x: &[f64]| -> Vec<f64> {
+        for (c, &s) in unknown.iter().enumerate() {
+            let f = op.slot_mut(s).unwrap();
+            f.array_mut().fill(0.0);
+            for (k, v) in f.interior_mut().iter_mut().enumerate() {
+                *v = x[c * n + k];
+            }
+        }
+        bcs.apply(&mut *op);
+        op.step(0.0, 0.0);
+        let mut out = Vec::new();
+        for &s in unknown {
+            out.extend(op.slot(s).unwrap().interior().iter().copied());
+        }
+        out
+    };
+    let mut rng = Rng::new(9);
+    let x: Vec<f64> = (0..2 * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let y: Vec<f64> = (0..2 * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let (ax, ay) = (apply(&x), apply(&y));
+    (dot(&y, &ax) - dot(&x, &ay)).abs() / dot(&y, &ax).abs()
+}
+
+/// The plate's operator is symmetric (the divergence is the transpose of the
+/// strain), so conjugate gradients takes it; the quasi-static fracture model's is
+/// not where the phase field varies: its stress `avg(g(phi)) avg(sigma)` is a
+/// product of edge averages (eqs 2.2.9-2.2.16), which is why its model file
+/// solves `by bicgstab`.
+#[test]
+fn operator_symmetry_decides_the_method() {
+    let grid = Grid::new(16, 12, 0.2, 0.2);
+    let mut plate = elastic_plate::ElasticPlate::<f64>::new(grid);
+    randomize(&mut plate, &mut Rng::new(3), &|_| (0.0, 1.0));
+    let plate_gap = asymmetry(&plate);
+    let mut fracture = fracture_static::build::<f64>(grid, &[false, true, false]);
+    randomize(&mut *fracture, &mut Rng::new(3), &|name| {
+        if name == "phi" { (0.0, 1.0) } else { (0.0, 0.0) }
+    });
+    let fracture_gap = asymmetry(&*fracture);
+    eprintln!("asymmetry |y.Ax - x.Ay| / |y.Ax|: plate {plate_gap:.2e}, quasi-static fracture {fracture_gap:.2e}");
+    // Round-off of sums of about 2e3 terms of order one.
+    assert!(plate_gap < 1e-12, "plate operator asymmetric by {plate_gap:e}");
+    assert!(fracture_gap > 1e-3, "fracture operator asymmetric by only {fracture_gap:e}");
 }

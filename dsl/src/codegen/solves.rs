@@ -41,9 +41,20 @@ pub fn solves(prog: &Program, kernels: &[Kernels]) -> Solves {
         modules.push(quote! {
             #[doc = #doc]
             pub mod #module {
+                use ::stagger_runtime as rt;
                 #residual
                 #operator
                 #diagonal
+                /// The three kernels on `grid` (the model's, or a coarser one of a
+                /// multigrid hierarchy), specialised for these switch values.
+                pub fn kernels<T: rt::Real>(grid: rt::Grid, switches: &[bool]) -> rt::solve::equilibrium::Kernels<T> {
+                    rt::solve::equilibrium::Kernels {
+                        residual: residual::build::<T>(grid, switches),
+                        operator: operator::build::<T>(grid, switches),
+                        diagonal: diagonal::build::<T>(grid, switches),
+                        rebuild: kernels::<T>,
+                    }
+                }
             }
         });
         let (line, text) = prog.decl.file.line_of(s.span);
@@ -56,11 +67,7 @@ pub fn solves(prog: &Program, kernels: &[Kernels]) -> Solves {
         });
         let k = Literal::usize_unsuffixed(k);
         arms.push(quote! {
-            #k => Some(rt::solve::equilibrium::Kernels {
-                residual: #module::residual::build::<T>(self.grid, &self.switches),
-                operator: #module::operator::build::<T>(self.grid, &self.switches),
-                diagonal: #module::diagonal::build::<T>(self.grid, &self.switches),
-            }),
+            #k => Some(#module::kernels::<T>(self.grid, &self.switches)),
         });
     }
     let method = if arms.is_empty() {

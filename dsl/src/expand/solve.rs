@@ -144,13 +144,14 @@ impl Expander<'_> {
             self.error(d);
             return;
         }
+        let none = linear.iter().all(|&l| self.module.arena.is_num(l, 0.0));
         for (k, &l) in linear.iter().enumerate() {
             if self.module.arena.is_num(l, 0.0) {
                 let slot = &self.module.decl.slots[field.slots[k] as usize].name;
                 let d = Diagnostic::new(
                     ErrorKind::Invalid,
                     s.equation_span,
-                    if n == 1 {
+                    if n == 1 || none {
                         format!(
                             "the equation does not involve `{}`: nothing determines it",
                             field.name

@@ -7,7 +7,8 @@
 //! (`tip.csv`), [`watchdog`] (finite and in band, the last good state),
 //! [`checkpoint`] (exact restart), [`progress`], [`folder`] (what an earlier run
 //! left), [`summary`] (`summary.json`); [`limits`] derives the time-step limits
-//! from the model file, [`window`] moves the chapter-4 window.
+//! from the model file, [`window`] moves the chapter-4 window, [`solves`] solves
+//! for the fields at equilibrium before the steps.
 
 pub mod checkpoint;
 pub mod folder;
@@ -16,6 +17,7 @@ pub mod observe;
 pub mod progress;
 pub mod recorder;
 pub mod snapshots;
+pub mod solves;
 pub mod stability;
 pub mod subnormal;
 pub mod summary;
@@ -113,14 +115,29 @@ pub fn run<T: Real>(
         schedule: &schedule,
     };
     let started = Instant::now();
+    let mut solves = solves::Solves::new(&*setup.model, &scene.spec.solve);
     if opts.resume.is_none() {
+        // The initial state has its fields at equilibrium, as every later one.
+        if solves.any() {
+            setup.boundaries.apply(&mut *setup.model);
+            solves
+                .solve(&mut *setup.model, &setup.boundaries, 0.0)
+                .map_err(|e| RunFailure::new(format!("{e}; nothing was run")))?;
+        }
         observer.observe(&setup, 0, 0, &mut rec)?;
     }
     let ending = time_loop(
-        scene, &mut setup, opts, &timeline, &observer, &mut rec, &mut clock,
+        scene,
+        &mut setup,
+        opts,
+        &timeline,
+        &observer,
+        &mut rec,
+        &mut clock,
+        &mut solves,
     );
     finish(
-        scene, &setup, opts, &timeline, &rec, &clock, ending, started,
+        scene, &setup, opts, &timeline, &rec, &clock, ending, started, &solves,
     )
 }
 
@@ -193,8 +210,10 @@ fn resume<T: Real>(
     Ok(())
 }
 
-/// Steps from `clock.done` to the end: the schedule, the boundary fill and the
-/// step, the window, the watchdog, the outputs, the checkpoints, the stop.
+/// Steps from `clock.done` to the end: the schedule, the boundary fill, the
+/// solves and the step, the window, the watchdog, the outputs, the checkpoints,
+/// the stop.
+#[allow(clippy::too_many_arguments)]
 fn time_loop<T: Real>(
     scene: &Scene,
     setup: &mut Setup<T>,
@@ -203,6 +222,7 @@ fn time_loop<T: Real>(
     observer: &Observer<'_>,
     rec: &mut Recorder,
     clock: &mut Clock,
+    solves: &mut solves::Solves<T>,
 ) -> Ending {
     let spec = &scene.spec;
     let info = setup.model.info();
@@ -264,8 +284,30 @@ fn time_loop<T: Real>(
         for s in schedule {
             setup.model.set_param(s.param, s.value.eval(&[t]));
         }
-        let t0 = Instant::now();
         setup.boundaries.apply(&mut *setup.model);
+        // Step 0 of a fresh run starts from the initial solve.
+        if solves.due(n)
+            && !(n == 0 && opts.resume.is_none())
+            && let Err(e) = solves.solve(&mut *setup.model, &setup.boundaries, t)
+        {
+            ending.status = "solve_failed".into();
+            let failure = watchdog::Failure {
+                status: "solve_failed",
+                message: e.to_string(),
+            };
+            // The solve left the state as it was: the state after step n.
+            let now = Good {
+                step: n,
+                shifts: clock.shifts,
+                track: rec.track.len(),
+                max_energy: rec.max_energy,
+                state: State::capture(&*setup.model),
+            };
+            let h = header(clock, n, clock.shifts, rec, rec.track.len());
+            ending.message = Some(watchdog::report(&failure, &opts.out, &h, &now, grid.ny));
+            break;
+        }
+        let t0 = Instant::now();
         setup.model.step(t, dt);
         clock.step_seconds += t0.elapsed().as_secs_f64();
         let done = n + 1;
@@ -360,6 +402,7 @@ fn finish<T: Real>(
     clock: &Clock,
     ending: Ending,
     started: Instant,
+    solves: &solves::Solves<T>,
 ) -> Result<Summary, RunFailure> {
     let info = setup.model.info();
     let grid = *setup.model.grid();
@@ -416,6 +459,7 @@ fn finish<T: Real>(
         most_branches: Branches::of(&rec.track),
         max_energy_intact: rec.max_energy,
         warnings: rec.warnings.clone(),
+        solve: solves.any().then(|| solves.stats.clone()),
     };
     let title = Path::new(&scene.file.name)
         .file_stem()

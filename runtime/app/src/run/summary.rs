@@ -69,6 +69,10 @@ pub struct Summary {
     /// Things the run wrote that a reader should know of (an output array with
     /// values that are not finite), one line each.
     pub warnings: Vec<String>,
+    /// What the solves of the fields at equilibrium took; absent for a model
+    /// without a `solve`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solve: Option<super::solves::SolveStats>,
 }
 
 /// The largest number of branches in a tip record and when it was seen.

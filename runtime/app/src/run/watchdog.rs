@@ -24,7 +24,8 @@ pub struct Good {
     pub state: State,
 }
 
-/// Why a check failed: the summary's status (`blew_up`, `left_band`) and what was
+/// Why a check failed: the summary's status (`blew_up`, `left_band`, or
+/// `solve_failed` for an equilibrium that did not converge) and what was
 /// found where.
 pub struct Failure {
     /// The summary's status.
@@ -68,10 +69,16 @@ pub fn report(failure: &Failure, dir: &Path, header: &Header, good: &Good, ny: u
         ),
         Err(e) => format!(" The last good state could not be written: {e}."),
     };
+    let advice = if failure.status == "solve_failed" {
+        "A larger iteration cap or a looser tolerance ([solve] max_iterations, tolerance), \
+         bicgstab for an operator that is not symmetric ([solve] method), or a stiffness \
+         where the material is broken may help."
+    } else {
+        "A smaller time step, a gentler load or a parameter of the right sign (a growth \
+         rate the stability report shows) may help."
+    };
     format!(
-        "{}. Everything written before this step was checked first and is kept in {}.{kept} \
-         A smaller time step, a gentler load or a parameter of the right sign (a growth \
-         rate the stability report shows) may help.",
+        "{}. Everything written before this step was checked first and is kept in {}.{kept} {advice}",
         failure.message,
         dir.display()
     )

@@ -44,10 +44,12 @@ pub fn shift_left<T: Real>(model: &mut dyn Model<T>, fill: Fill) {
         // Only a displacement (the state of a field with a velocity) carries a
         // strain in its gradient; velocities and first-order fields (phi, which must
         // stay in its range) enter as copies whatever the fill.
-        let displacement = slot.kind == SlotKind::State
-            && slots
-                .iter()
-                .any(|s| s.kind == SlotKind::Velocity && s.field == slot.field);
+        // (A field at equilibrium is a displacement too: its strain is its gradient.)
+        let displacement = slot.kind == SlotKind::Solved
+            || slot.kind == SlotKind::State
+                && slots
+                    .iter()
+                    .any(|s| s.kind == SlotKind::Velocity && s.field == slot.field);
         let fill = if displacement { fill } else { Fill::Copy };
         let Some(f) = model.slot_mut(k) else { continue };
         let h = f.halo() as isize;

@@ -25,6 +25,7 @@ impl Scene {
             self.check_run_length(info, &mut errors);
         }
         self.check_limits(info, &mut errors);
+        self.check_solve(info, &mut errors);
         if errors.is_empty() {
             Ok(switches)
         } else {
@@ -369,6 +370,66 @@ impl Scene {
                 )
                 .label("this expression"),
             );
+        }
+    }
+
+    /// The `[solve]` table: for a model that solves for something, with a
+    /// tolerance in (0, 1), a cap and an interval of at least 1, a known method
+    /// and preconditioner.
+    fn check_solve(&self, info: &ModelInfo, errors: &mut Vec<Diagnostic>) {
+        let s = &self.spec.solve;
+        let given = s.tolerance.is_some()
+            || s.max_iterations.is_some()
+            || s.every.is_some()
+            || s.method.is_some()
+            || s.preconditioner.is_some();
+        if given && info.solves.is_empty() {
+            errors.push(self.whole(
+                &format!(
+                    "model `{}` solves for no field (it has no `solve` statement): [solve] has nothing to set",
+                    info.name
+                ),
+                "[solve]",
+            ));
+            return;
+        }
+        if let Some(t) = s.tolerance
+            && !(t > 0.0 && t < 1.0)
+        {
+            errors.push(self.key(
+                &format!("solve.tolerance is a relative residual in (0, 1), not {t}"),
+                "solve",
+                "tolerance",
+            ));
+        }
+        if s.max_iterations == Some(0) {
+            errors.push(self.key("solve.max_iterations must be at least 1", "solve", "max_iterations"));
+        }
+        if s.every == Some(0) {
+            errors.push(self.key(
+                "solve.every is the steps between solves: at least 1",
+                "solve",
+                "every",
+            ));
+        }
+        if let Some(m) = &s.method
+            && m != "cg"
+            && m != "bicgstab"
+        {
+            errors.push(self.key(
+                &format!("solve.method is `cg` (conjugate gradients) or `bicgstab`, not `{m}`"),
+                "solve",
+                "method",
+            ));
+        }
+        if let Some(p) = &s.preconditioner
+            && !["jacobi", "multigrid", "none"].contains(&p.as_str())
+        {
+            errors.push(self.key(
+                &format!("solve.preconditioner is `jacobi`, `multigrid` or `none`, not `{p}`"),
+                "solve",
+                "preconditioner",
+            ));
         }
     }
 

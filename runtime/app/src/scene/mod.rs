@@ -212,7 +212,7 @@ impl Scene {
     pub(super) fn key(&self, message: &str, section: &str, key: &str) -> Diagnostic {
         let text = &self.file.text;
         let header = format!("[{section}]");
-        let Some(from) = text.find(&header) else {
+        let Some(from) = find_at_line_start(text, &header) else {
             return self.whole(message, &format!("[{section}"));
         };
         let mut offset = from;
@@ -242,9 +242,14 @@ impl Scene {
         self.whole(message, &header)
     }
 
-    /// A diagnostic pointing at the first occurrence of `anchor` in the file.
+    /// A diagnostic pointing at the first occurrence of `anchor` that begins a
+    /// line (a table's header, not its name in a comment), else the first
+    /// occurrence anywhere.
     pub(super) fn whole(&self, message: &str, anchor: &str) -> Diagnostic {
-        let start = self.file.text.find(anchor).unwrap_or(0);
+        let text = &self.file.text;
+        let start = find_at_line_start(text, anchor)
+            .or_else(|| text.find(anchor))
+            .unwrap_or(0);
         Diagnostic::new(
             ErrorKind::Invalid,
             Span::new(start, start + anchor.len().max(1)),
@@ -252,6 +257,19 @@ impl Scene {
         )
         .label("in this section")
     }
+}
+
+/// The offset of the first `anchor` that begins a line (after spaces).
+fn find_at_line_start(text: &str, anchor: &str) -> Option<usize> {
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with(anchor) {
+            return Some(offset + line.len() - trimmed.len());
+        }
+        offset += line.len();
+    }
+    None
 }
 
 /// Moves a diagnostic's span from an offset into a string value to the file: exact

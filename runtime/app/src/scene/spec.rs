@@ -56,6 +56,29 @@ pub struct SceneSpec {
     /// Periodic checkpoints a run can be resumed from (`stagger run --resume DIR`).
     #[serde(default)]
     pub checkpoint: CheckpointSpec,
+    /// How the model's fields at equilibrium (`solve` statements) are solved for.
+    #[serde(default)]
+    pub solve: SolveSpec,
+}
+
+/// The `[solve]` table: the Krylov solves of the fields at equilibrium.
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SolveSpec {
+    /// Converged once `|R(u)| <= tolerance (|R(u0)| + |J u0|)`, the residual
+    /// against the forces at play; default 1e-8 (1e-5 in `f32`, whose operator is
+    /// exact to about 1e-7).
+    pub tolerance: Option<f64>,
+    /// Krylov iterations per solve at most (default 10000); past them the run stops.
+    pub max_iterations: Option<usize>,
+    /// Steps between solves (default 1: before every step).
+    pub every: Option<u64>,
+    /// `cg` or `bicgstab`; default the model file's `by` clause.
+    pub method: Option<String>,
+    /// `jacobi` (default), `multigrid` (a V-cycle over the kernels rebuilt on grids
+    /// twice as coarse, down to 4 cells a side; the grid's sides even at every
+    /// level for the most levels) or `none`.
+    pub preconditioner: Option<String>,
 }
 
 /// The `[checkpoint]` table.

@@ -12,7 +12,7 @@ use super::{Operator, Preconditioner};
 
 /// One level of a hierarchy: an operator, and how vectors move to the next
 /// coarser level.
-pub trait Level: Operator {
+pub trait Level: Operator + Send {
     /// The next coarser level, or `None` for the coarsest.
     fn coarser(&self) -> Option<Box<dyn Level>>;
     /// A residual on this level to the coarser one (`coarse` has the coarser

@@ -21,6 +21,19 @@ pub fn inspect(path: &std::path::Path, ir: bool, rust: bool, schedule: &str) -> 
     };
     if ir {
         println!("// stencil IR of {name}\n{}", c.program.print());
+        for k in &c.solves {
+            for (what, kernel) in [
+                ("residual", &k.residual),
+                ("operator", &k.operator),
+                ("diagonal", &k.diagonal),
+            ] {
+                let field = &c.program.decl.fields[k.field].name;
+                println!(
+                    "// stencil IR of the {what} of the solve for `{field}`\n{}",
+                    kernel.program.print()
+                );
+            }
+        }
     }
     if rust {
         match stagger_dsl::codegen::pretty(&c.rust(None, None)) {
@@ -79,6 +92,12 @@ fn describe(info: &ModelInfo) {
         println!(
             "fields with a stress (a scene may make their sides `free`): {}",
             info.traction.join(", ")
+        );
+    }
+    for sv in info.solves {
+        println!(
+            "solved for before every step: `{}` (line {}: `{}`, by {})",
+            sv.field, sv.line, sv.statement, sv.method
         );
     }
     println!("derived:");

@@ -269,7 +269,7 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
 }
 
 /// The reserved words of `grammar.pest` (its `keyword` rule).
-const KEYWORDS: [&str; 25] = [
+const KEYWORDS: [&str; 28] = [
     "model",
     "grid",
     "spacing",
@@ -295,6 +295,9 @@ const KEYWORDS: [&str; 25] = [
     "then",
     "else",
     "not",
+    "solve",
+    "for",
+    "equilibrium",
 ];
 
 /// The help for a line that begins with a name where a statement was expected:

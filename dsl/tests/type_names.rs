@@ -78,6 +78,13 @@ fn every_type_name_of_a_generated_module_is_listed() {
         for strategy in [Strategy::Fused, Strategy::Recompute] {
             let c = stagger_dsl::compile(&file, &text, strategy).unwrap_or_else(|d| panic!("{d}"));
             let own = type_name(&c.program.decl.name);
+            // The kernels of a solve are models of their own, each in its own module.
+            let kernels: Vec<String> = c
+                .solves
+                .iter()
+                .flat_map(|k| [&k.residual, &k.operator, &k.diagonal])
+                .map(|k| type_name(&k.program.decl.name))
+                .collect();
             let mut names = Vec::new();
             let params: Vec<String> = c
                 .program
@@ -93,7 +100,7 @@ fn every_type_name_of_a_generated_module_is_listed() {
             );
             for n in names {
                 assert!(
-                    n == own || TYPE_NAMES.contains(&n.as_str()),
+                    n == own || kernels.contains(&n) || TYPE_NAMES.contains(&n.as_str()),
                     "{file} ({strategy:?}): the generated module uses `{n}` unqualified, \
                      which is not in codegen::names::TYPE_NAMES"
                 );

@@ -223,6 +223,8 @@ pub enum Node<L> {
     Spacing(u8),
     /// The time `t` at the start of the step.
     Time,
+    /// The time step `dt` (the kernels of an implicit update read it).
+    TimeStep,
     /// `-a`
     Neg(Id<L>),
     /// `a op b`
@@ -355,6 +357,11 @@ impl<L: Leaf> Arena<L> {
     /// The time `t` at the start of the step.
     pub fn time(&mut self) -> Id<L> {
         self.intern(Node::Time)
+    }
+
+    /// The time step `dt`.
+    pub fn time_step(&mut self) -> Id<L> {
+        self.intern(Node::TimeStep)
     }
 
     /// A leaf of the stage.
@@ -701,6 +708,7 @@ impl<L: Leaf> Arena<L> {
             Node::Param(p) => target.param(p),
             Node::Spacing(a) => target.spacing(a),
             Node::Time => target.time(),
+            Node::TimeStep => target.time_step(),
             Node::Neg(a) => {
                 let a = self.map_leaves(a, target, memo, leaf);
                 target.neg(a)
@@ -843,6 +851,7 @@ impl<L: Leaf> Arena<L> {
             Node::Param(p) => out.push_str(&names.param(*p)),
             Node::Spacing(a) => out.push_str(&names.spacing(*a)),
             Node::Time => out.push('t'),
+            Node::TimeStep => out.push_str("dt"),
             Node::Neg(a) => {
                 out.push('-');
                 self.write_child(*a, 4, names, out);

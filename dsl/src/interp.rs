@@ -51,6 +51,8 @@ struct Point<'a> {
     slots: &'a [Array2<f64>],
     shape: Shape,
     t: f64,
+    /// The time step (0 outside a step).
+    dt: f64,
     cache: RefCell<Cache>,
     /// Per node: its value at the point last evaluated there. The expressions are
     /// DAGs (shared subexpressions are one node), which a tree walk would evaluate
@@ -60,11 +62,12 @@ struct Point<'a> {
 }
 
 impl<'a> Point<'a> {
-    fn new(slots: &'a [Array2<f64>], shape: Shape, t: f64, prog: &Program) -> Self {
+    fn new(slots: &'a [Array2<f64>], shape: Shape, t: f64, dt: f64, prog: &Program) -> Self {
         Point {
             slots,
             shape,
             t,
+            dt,
             cache: RefCell::new(Cache::new(shape, prog.intermediates.len())),
             memo: vec![Cell::new(None); prog.arena.len()],
         }
@@ -152,6 +155,7 @@ impl<'p> Interpreter<'p> {
             Node::Param(k) => self.params[*k as usize],
             Node::Spacing(a) => self.spacing[*a as usize],
             Node::Time => p.t,
+            Node::TimeStep => p.dt,
             Node::Neg(a) => -self.eval(*a, i, j, p),
             Node::Bin(op, a, b) => op.apply(self.eval(*a, i, j, p), self.eval(*b, i, j, p)),
             Node::Pow(a, b) => self.eval(*a, i, j, p).powf(self.eval(*b, i, j, p)),
@@ -242,7 +246,7 @@ impl<'p> Interpreter<'p> {
         t: f64,
         wanted: &dyn Fn(u32) -> bool,
     ) -> Vec<(u32, Array2<f64>)> {
-        let point = Point::new(slots, shape, t, self.prog);
+        let point = Point::new(slots, shape, t, 0.0, self.prog);
         let mut out = Vec::new();
         for u in &self.prog.updates {
             for (k, &rate) in u.rates.iter().enumerate() {
@@ -264,7 +268,7 @@ impl<'p> Interpreter<'p> {
         let h = shape.halo;
         let mut new_values: Vec<(u32, Array2<f64>)> = Vec::new();
         {
-            let point = Point::new(slots, shape, t, self.prog);
+            let point = Point::new(slots, shape, t, dt, self.prog);
             for u in &self.prog.updates {
                 let held = u.constraints.iter().any(|c| {
                     c.guard.is_none_or(|g| g.holds(&self.switches))
@@ -349,7 +353,7 @@ impl<'p> Interpreter<'p> {
         inter: usize,
         t: f64,
     ) -> Array2<f64> {
-        let point = Point::new(slots, shape, t, self.prog);
+        let point = Point::new(slots, shape, t, 0.0, self.prog);
         let it = &self.prog.intermediates[inter];
         Array2::from_shape_fn((shape.ny, shape.nx), |(j, i)| {
             if self.beyond_free(it, i as isize, j as isize, shape) {

@@ -231,8 +231,12 @@ pub struct SolveDef {
     pub linear_lets: Vec<(u32, SymId)>,
     /// The `let` named by `traction`: the field's stress, zero beyond free sides.
     pub traction: Option<usize>,
-    /// The whole `solve` statement.
+    /// The whole `solve` statement (for an implicit update, the update).
     pub span: Span,
+    /// The backward-Euler part of an update (`implicit(...)` terms), solved for
+    /// after the step: the residual is `-dt I(x)` at the explicitly stepped
+    /// state, the operator `w - dt I'(w)`.
+    pub implicit: bool,
 }
 
 /// What a model declares, the same in every stage after expansion: its name, the

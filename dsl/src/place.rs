@@ -228,7 +228,7 @@ impl<'m> Placer<'m> {
     fn infer_node(&mut self, id: SymId) -> Result<Natural, Diagnostic> {
         let node = self.m.arena.node(id).clone();
         match node {
-            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time => Ok(Natural::Free),
+            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => Ok(Natural::Free),
             Node::Leaf(SymLeaf::Slot(s)) => Ok(Natural::At(self.m.decl.slots[s as usize].location)),
             Node::Leaf(SymLeaf::Let(c)) => {
                 let comp = &self.m.let_comps[c as usize];
@@ -554,6 +554,7 @@ impl<'m> Placer<'m> {
             Node::Param(k) => self.prog.arena.param(k),
             Node::Spacing(a) => self.prog.arena.spacing(a),
             Node::Time => self.prog.arena.time(),
+            Node::TimeStep => self.prog.arena.time_step(),
             Node::Neg(a) => {
                 let a = sub(self, a)?;
                 self.prog.arena.neg(a)

@@ -36,7 +36,7 @@ fn options(preconditioner: Preconditioning) -> Options {
 fn solve(model: &mut dyn Model<f64>, bcs: &Boundaries, o: &Options) -> (Option<usize>, f64) {
     let mut eq = Equilibrium::new(model, 0).expect("a model with a solve");
     let start = Instant::now();
-    let r = eq.solve(model, bcs, 0.0, o);
+    let r = eq.solve(model, bcs, 0.0, 0.0, o);
     let s = start.elapsed().as_secs_f64();
     match r {
         Ok(r) => (Some(r.iterations), s),

@@ -25,6 +25,8 @@ stagger_macros::model!("tests/fixtures/models/ring_chains.pf");
 stagger_macros::model!("tests/fixtures/models/elastic_plate.pf");
 stagger_macros::model!("models/fracture_static.pf");
 stagger_macros::model!("tests/fixtures/models/poisson.pf");
+stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");
+stagger_macros::model!("tests/fixtures/models/cahn_hilliard.pf");
 
 pub mod fuzz;
 pub mod harness;

@@ -137,7 +137,7 @@ fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
     bcs.apply(&mut m);
     let mut eq = Equilibrium::new(&m, 0).unwrap();
     let report = eq
-        .solve(&mut m, &bcs, 0.0, options)
+        .solve(&mut m, &bcs, 0.0, 0.0, options)
         .unwrap_or_else(|e| panic!("n = {n}: {e}"));
     assert_eq!(report.modes, 0, "held sides leave no rigid-body mode");
     assert!(report.equilibrium <= 1e-10, "equilibrium residual {}", report.equilibrium);
@@ -194,7 +194,7 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
     bcs.apply(&mut m);
     let mut eq = Equilibrium::new(&m, 0).unwrap();
     let report = eq
-        .solve(&mut m, &bcs, 0.0, options)
+        .solve(&mut m, &bcs, 0.0, 0.0, options)
         .unwrap_or_else(|e| panic!("n = {n}: {e}"));
     let c = m.field("c").unwrap();
     let mut err = 0.0_f64;
@@ -263,7 +263,7 @@ fn uniformly_heated_free_plate_expands_without_stress_in_one_solve() {
     bcs.capture(&m);
     bcs.apply(&mut m);
     let mut eq = Equilibrium::new(&m, 0).unwrap();
-    let report = eq.solve(&mut m, &bcs, 0.0, &options(1e-12)).unwrap();
+    let report = eq.solve(&mut m, &bcs, 0.0, 0.0, &options(1e-12)).unwrap();
     eprintln!(
         "heated free plate: {} iterations, {} rigid-body modes removed, equilibrium residual {:.2e}",
         report.iterations, report.modes, report.equilibrium
@@ -318,7 +318,7 @@ fn a_solve_that_does_not_converge_says_so_and_keeps_the_state() {
         },
         ..Options::default()
     };
-    let err = eq.solve(&mut m, &bcs, 0.5, &capped).unwrap_err();
+    let err = eq.solve(&mut m, &bcs, 0.5, 0.0, &capped).unwrap_err();
     let Trouble::NotConverged(e) = &err.trouble else {
         panic!("expected a Krylov failure, got {err}");
     };

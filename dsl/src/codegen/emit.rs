@@ -78,6 +78,7 @@ impl Invariants {
             Node::Param(k) => self.namer.fresh(&prog.decl.params[*k as usize].name),
             Node::Spacing(a) => self.namer.fresh(&prog.decl.spacing_names[*a as usize]),
             Node::Time => self.namer.fresh("time"),
+            Node::TimeStep => self.namer.fresh("dt"),
             _ => {
                 let k = self.names.len();
                 self.namer.fresh(&format!("c{k}"))
@@ -280,7 +281,7 @@ impl<'a> Emitter<'a> {
         }
         let node = arena.node(id).clone();
         let (tokens, prec) = match node {
-            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time => {
+            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
                 unreachable!("invariant")
             }
             Node::Neg(a) => {

@@ -53,6 +53,7 @@ pub fn invariants_tokens(
                 }
             }
             Node::Time => quote! { T::lit(t) },
+            Node::TimeStep => quote! { T::lit(dt) },
             Node::Neg(a) => {
                 let a = value(a, inv);
                 quote! { -#a }

@@ -62,8 +62,9 @@ pub fn solves(prog: &Program, kernels: &[Kernels]) -> Solves {
         let name = &field.name;
         let slots = field.slots.iter().map(|&s| Literal::usize_unsuffixed(s as usize));
         let method = s.method.name();
+        let after = s.implicit;
         info.push(quote! {
-            rt::SolveInfo { field: #name, slots: &[#(#slots),*], method: #method, statement: #statement, line: #line }
+            rt::SolveInfo { field: #name, slots: &[#(#slots),*], method: #method, statement: #statement, line: #line, after_step: #after }
         });
         let k = Literal::usize_unsuffixed(k);
         arms.push(quote! {

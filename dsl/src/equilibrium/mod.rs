@@ -35,8 +35,10 @@ pub struct Kernels {
     pub field: usize,
     /// The Krylov method the statement names.
     pub method: SolveMethod,
-    /// The `solve` statement.
+    /// The `solve` statement (for an implicit update, the update).
     pub span: Span,
+    /// The implicit part of an update, solved after the step.
+    pub implicit: bool,
     /// Writes the residual `LHS - RHS` over the unknown.
     pub residual: Kernel,
     /// Writes the linear part of the residual, applied to the unknown's slots.
@@ -62,6 +64,7 @@ pub fn kernels(module: &Module, k: usize, strategy: Strategy) -> Result<Kernels,
         field: solve.field,
         method: solve.method,
         span: solve.span,
+        implicit: solve.implicit,
         residual: kernel(residual),
         operator: kernel(operator),
         diagonal: kernel(diagonal),

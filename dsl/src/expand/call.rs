@@ -4,6 +4,36 @@
 use super::*;
 
 impl Expander<'_> {
+    /// `implicit(e)` in an update's rate: `e` recorded, a marker in its place
+    /// (one per component); anywhere else an error.
+    fn implicit_term(&mut self, v: &Value, span: Span) -> Result<Value, ()> {
+        let Some(terms) = self.implicit.as_mut() else {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                span,
+                "`implicit(...)` marks a term of an update's rate, stepped by backward Euler",
+            )
+            .label("not in the right-hand side of an `update`")
+            .help("write it in `update x' = ... + implicit(L(x))`; a `solve`, a `let` or a function has no time step");
+            self.error(d);
+            return Err(());
+        };
+        let mut comps = Vec::new();
+        for &c in &v.comps {
+            let k = terms.len() as u32;
+            terms.push(c);
+            comps.push(k);
+        }
+        let arena = &mut self.module.arena;
+        Ok(Value {
+            rank: v.rank,
+            comps: comps
+                .into_iter()
+                .map(|k| arena.with_span(span, |a| a.leaf(SymLeaf::Arg(IMPLICIT + k))))
+                .collect(),
+        })
+    }
+
     pub(super) fn call(
         &mut self,
         name: &ast::Ident,
@@ -22,7 +52,8 @@ impl Expander<'_> {
             // can be called.
             match name.name.as_str() {
                 "dot" | "pow" | "vec" => 2,
-                "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg" => 1,
+                "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg"
+                | "implicit" => 1,
                 other if let Some(f) = Func::from_name(other) => f.arity(),
                 _ => {
                     let d = match self.names.get(&name.name) {
@@ -100,6 +131,9 @@ impl Expander<'_> {
             });
             let id = apply(&mut self.module.arena, k as u32, primes, actual, value);
             return Ok(Value::scalar(id));
+        }
+        if name.name == "implicit" {
+            return self.implicit_term(&values[0], span);
         }
         let v = &values[0];
         let arena = &mut self.module.arena;

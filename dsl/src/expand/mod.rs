@@ -32,7 +32,7 @@ pub const MAX_SWITCHES: usize = 6;
 /// Builtin names a model cannot redefine.
 const BUILTIN_FUNCTIONS: &[&str] = &[
     "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "dot", "pow", "tanh",
-    "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "vec", "d",
+    "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "vec", "d", "implicit",
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -117,7 +117,14 @@ struct Expander<'a> {
     fn_state: Vec<Lazy<SymId>>,
     /// Parameter names of the function body being expanded.
     fn_args: Option<Vec<String>>,
+    /// While an update's rate is expanded: the terms its `implicit(...)` calls
+    /// mark, each standing in the rate as the leaf `Arg(IMPLICIT + k)`.
+    implicit: Option<Vec<SymId>>,
 }
+
+/// The first `Arg` index of the markers of `implicit(...)` terms (function
+/// parameters count from 0 and never come near it).
+pub(super) const IMPLICIT: u32 = 1 << 20;
 
 impl<'a> Expander<'a> {
     fn new(model: &'a ast::Model, file: SourceFile) -> Self {
@@ -155,6 +162,7 @@ impl<'a> Expander<'a> {
             fn_decls: Vec::new(),
             fn_state: Vec::new(),
             fn_args: None,
+            implicit: None,
         }
     }
 

@@ -193,6 +193,129 @@ impl Expander<'_> {
             linear_lets,
             traction,
             span: s.span,
+            implicit: false,
         });
+    }
+
+    /// Splits an update's rate into its explicit part (returned) and the terms
+    /// marked `implicit(...)`, which become a solve after the step: backward Euler
+    /// `x = x* + dt I(x)` from the explicitly stepped `x*`, one Newton step of
+    /// `x - x* - dt I(x) = 0` (exact: `I` must be linear in the field).
+    pub(super) fn split_implicit(
+        &mut self,
+        u: &ast::UpdateDecl,
+        field_index: usize,
+        rates: &mut [SymId],
+        terms: &[SymId],
+        constraints: &[Constraint],
+        integrator: Integrator,
+    ) -> Option<Vec<SymId>> {
+        let field = self.module.decl.fields[field_index].clone();
+        if field.role != Role::FirstOrder || integrator != Integrator::ForwardEuler || !constraints.is_empty() {
+            let why = if field.role != Role::FirstOrder {
+                "an implicit term needs a first-order field (`x' = ...`)"
+            } else if integrator != Integrator::ForwardEuler {
+                "the explicit part of an update with implicit terms is stepped by forward Euler"
+            } else {
+                "an update with implicit terms takes no `clamp`, `irreversible` or `hold` yet (the solve after the step would undo them)"
+            };
+            let d = Diagnostic::new(ErrorKind::Invalid, u.target_span, why.to_string())
+                .label("an update with `implicit(...)` terms")
+                .note(u.expr.span, "the rate");
+            self.error(d);
+            return None;
+        }
+        let mut explicit = Vec::new();
+        let mut implicit = Vec::new();
+        let lets = self.module.let_values();
+        for &r in rates.iter() {
+            let arena = &mut self.module.arena;
+            let zero = arena.num(0.0);
+            let e = substitute(arena, r, &|l| match l {
+                SymLeaf::Arg(k) if *k >= IMPLICIT => Some(zero),
+                _ => None,
+            });
+            explicit.push(e);
+            // The implicit part: the rate's derivative by each marker times the term.
+            let mut sum = self.module.arena.num(0.0);
+            for (k, &term) in terms.iter().enumerate() {
+                let var = Var::Arg(IMPLICIT + k as u32);
+                let mut dd = Differentiator::new(&mut self.module.arena, &lets);
+                let coef = match dd.diff(r, var) {
+                    Ok(c) => c,
+                    Err(d) => {
+                        self.error(d);
+                        return None;
+                    }
+                };
+                let marked = self.module.any_leaf(&[coef], |l| {
+                    matches!(l, SymLeaf::Arg(a) if *a >= IMPLICIT) || matches!(l, SymLeaf::Slot(s) if field.slots.contains(s))
+                });
+                if marked {
+                    let d = Diagnostic::new(
+                        ErrorKind::Invalid,
+                        u.expr.span,
+                        format!(
+                            "an implicit term of `{}` is multiplied by something that depends on `{}` or on another implicit term",
+                            field.name, field.name
+                        ),
+                    )
+                    .label("not linear in the implicit terms")
+                    .help("write the implicit terms as a sum, each `implicit(L(x))` with L linear, times numbers or parameters at most");
+                    self.error(d);
+                    return None;
+                }
+                let arena = &mut self.module.arena;
+                let p = arena.mul(coef, term);
+                sum = arena.add(sum, p);
+            }
+            implicit.push(sum);
+        }
+        let mut lp = LinearPart::new(&mut self.module.arena, &lets, &field.slots, &field.name);
+        let mut linear = Vec::new();
+        for &i in &implicit {
+            match lp.of(i) {
+                Ok(l) => linear.push(l),
+                Err(e) => {
+                    let d = Diagnostic::new(
+                        ErrorKind::Invalid,
+                        e.span,
+                        format!(
+                            "the implicit part of `{}` is not linear in it: this is {}",
+                            field.name, e.what
+                        ),
+                    )
+                    .label("not linear")
+                    .help("backward Euler here takes a linear implicit part: a diffusion, a fourth-order term; keep the nonlinear terms outside `implicit(...)`");
+                    self.error(d);
+                    return None;
+                }
+            }
+        }
+        let linear_lets = std::mem::take(&mut lp.lets);
+        let arena = &mut self.module.arena;
+        let dt = arena.time_step();
+        let mut residual = Vec::new();
+        let mut operator = Vec::new();
+        for (k, (&i, &l)) in implicit.iter().zip(&linear).enumerate() {
+            let dti = arena.mul(dt, i);
+            residual.push(arena.neg(dti));
+            let w = arena.leaf(SymLeaf::Slot(field.slots[k]));
+            let dtl = arena.mul(dt, l);
+            operator.push(arena.sub(w, dtl));
+        }
+        // `w` itself: the slot leaf is linear; the `let`s reached keep their parts.
+        let traction = u.traction.as_ref().and_then(|name| self.traction_let(name));
+        self.module.solves.push(SolveDef {
+            field: field_index,
+            method: SolveMethod::ConjugateGradients,
+            residual,
+            linear: operator,
+            linear_lets,
+            traction,
+            span: u.span,
+            implicit: true,
+        });
+        Some(explicit)
     }
 }

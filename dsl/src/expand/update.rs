@@ -137,7 +137,10 @@ impl Expander<'_> {
                 return;
             }
         };
-        let Ok(rate) = self.expand(&u.expr) else {
+        self.implicit = Some(Vec::new());
+        let rate = self.expand(&u.expr);
+        let implicit_terms = self.implicit.take().unwrap_or_default();
+        let Ok(mut rate) = rate else {
             return;
         };
         if rate.rank != field.rank {
@@ -200,6 +203,13 @@ impl Expander<'_> {
                 guard,
                 span: c.span,
             });
+        }
+        if !implicit_terms.is_empty() {
+            let Some(explicit) = self.split_implicit(u, field_index, &mut rate.comps, &implicit_terms, &constraints, integrator)
+            else {
+                return;
+            };
+            rate.comps = explicit;
         }
         let traction = u.traction.as_ref().and_then(|name| self.traction_let(name));
         if let (Some(k), Some(name)) = (traction, &u.traction)

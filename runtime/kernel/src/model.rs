@@ -46,6 +46,9 @@ pub struct SolveInfo {
     pub statement: &'static str,
     /// Its line in the model file.
     pub line: usize,
+    /// Solved after the step instead of before it: the backward-Euler part of an
+    /// update (its `implicit(...)` terms), whose kernels read the step's `dt`.
+    pub after_step: bool,
 }
 
 /// A runtime parameter of the model (`param` in the model file).

@@ -118,10 +118,10 @@ pub fn run<T: Real>(
     let mut solves = solves::Solves::new(&*setup.model, &scene.spec.solve);
     if opts.resume.is_none() {
         // The initial state has its fields at equilibrium, as every later one.
-        if solves.any() {
+        if solves.any_at(false) {
             setup.boundaries.apply(&mut *setup.model);
             solves
-                .solve(&mut *setup.model, &setup.boundaries, 0.0)
+                .solve(&mut *setup.model, &setup.boundaries, 0.0, timeline.dt, false)
                 .map_err(|e| RunFailure::new(format!("{e}; nothing was run")))?;
         }
         observer.observe(&setup, 0, 0, &mut rec)?;
@@ -288,7 +288,7 @@ fn time_loop<T: Real>(
         // Step 0 of a fresh run starts from the initial solve.
         if solves.due(n)
             && !(n == 0 && opts.resume.is_none())
-            && let Err(e) = solves.solve(&mut *setup.model, &setup.boundaries, t)
+            && let Err(e) = solves.solve(&mut *setup.model, &setup.boundaries, t, dt, false)
         {
             ending.status = "solve_failed".into();
             let failure = watchdog::Failure {
@@ -310,6 +310,23 @@ fn time_loop<T: Real>(
         let t0 = Instant::now();
         setup.model.step(t, dt);
         clock.step_seconds += t0.elapsed().as_secs_f64();
+        // The implicit parts of the updates, from the explicitly stepped state.
+        if solves.any_at(true) {
+            setup.boundaries.apply(&mut *setup.model);
+            if let Err(e) = solves.solve(&mut *setup.model, &setup.boundaries, t + dt, dt, true) {
+                ending.status = "solve_failed".into();
+                let failure = watchdog::Failure {
+                    status: "solve_failed",
+                    message: e.to_string(),
+                };
+                // Step n is half done (its explicit part): the last state the
+                // watchdog passed is the one to keep.
+                rec.max_energy = good.max_energy;
+                let h = header(clock, good.step, good.shifts, rec, good.track);
+                ending.message = Some(watchdog::report(&failure, &opts.out, &h, &good, grid.ny));
+                break;
+            }
+        }
         let done = n + 1;
         clock.done = done;
         if let Some(w) = &spec.window

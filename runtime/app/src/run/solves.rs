@@ -63,27 +63,38 @@ impl<T: Real> Solves<T> {
         }
     }
 
-    /// Whether the model has fields at equilibrium.
+    /// Whether the model solves for anything.
     pub fn any(&self) -> bool {
         !self.list.is_empty()
     }
 
-    /// Whether step `n` (from 0) is preceded by a solve.
-    pub fn due(&self, n: u64) -> bool {
-        self.any() && n % self.every == 0
+    /// Whether the model has solves before the step (fields at equilibrium),
+    /// or with `after`, after it (the implicit parts of updates).
+    pub fn any_at(&self, after: bool) -> bool {
+        self.list.iter().any(|e| e.info().after_step == after)
     }
 
-    /// Solves for every field at equilibrium at time `t` (halos filled by
-    /// `boundaries`), in the model file's order, and fills the halos again.
+    /// Whether step `n` (from 0) is preceded by the solves of the fields at
+    /// equilibrium (the implicit parts of updates are solved after every step).
+    pub fn due(&self, n: u64) -> bool {
+        self.any_at(false) && n % self.every == 0
+    }
+
+    /// The solves before a step (`after` false: every field at equilibrium, at the
+    /// step's time `t`) or after it (`after` true: the implicit parts of the
+    /// updates, at the new time `t`, with the step's `dt`), in the model file's
+    /// order, halos filled by `boundaries` before and after.
     pub fn solve(
         &mut self,
         model: &mut dyn Model<T>,
         boundaries: &Boundaries,
         t: f64,
+        dt: f64,
+        after: bool,
     ) -> Result<(), SolveError> {
         let started = Instant::now();
-        for eq in &mut self.list {
-            let report = eq.solve(model, boundaries, t, &self.options)?;
+        for eq in self.list.iter_mut().filter(|e| e.info().after_step == after) {
+            let report = eq.solve(model, boundaries, t, dt, &self.options)?;
             self.stats.solves += 1;
             self.stats.iterations += report.iterations as u64;
             self.stats.max_iterations = self.stats.max_iterations.max(report.iterations);

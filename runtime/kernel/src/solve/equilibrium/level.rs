@@ -36,6 +36,8 @@ pub(super) struct GridLevel<T: Real> {
     pub sign: f64,
     /// The time the operator is evaluated at.
     pub t: f64,
+    /// The step's `dt` (an implicit update's operator reads it).
+    pub dt: f64,
     /// The next coarser level, handed to the hierarchy once ([`multigrid::Level::coarser`]).
     pub next: Mutex<Option<Box<dyn multigrid::Level>>>,
     /// The coarser level's grid and the points its rules determine, for the
@@ -64,7 +66,7 @@ impl<T: Real> Operator for GridLevel<T> {
             }
         }
         self.homogeneous.apply(m);
-        m.step(self.t, 0.0);
+        m.step(self.t, self.dt);
         let out = read(m, self.slots);
         for k in 0..y.len() {
             y[k] = if self.determined[k] {

@@ -218,12 +218,14 @@ impl<T: Real> Equilibrium<T> {
 
     /// Solves for the field at time `t` in `model`'s current state (halos filled by
     /// `boundaries`, as for a step) and writes it into the state's interior; on an
-    /// error the state is left as it was.
+    /// error the state is left as it was. `dt` is the step's, which the kernels of
+    /// an implicit update read (an equilibrium's do not).
     pub fn solve(
         &mut self,
         model: &mut dyn Model<T>,
         boundaries: &Boundaries,
         t: f64,
+        dt: f64,
         options: &Options,
     ) -> Result<Report, SolveError> {
         let fail = |trouble| SolveError {
@@ -243,7 +245,7 @@ impl<T: Real> Equilibrium<T> {
         copy_state(&*model, &mut *self.residual);
         copy_state(&*model, &mut *self.diagonal);
         copy_state(&*model, &mut **self.operator.lock().unwrap_or_else(|e| e.into_inner()));
-        let mut r0 = evaluate(&mut *self.residual, slots, t);
+        let mut r0 = evaluate(&mut *self.residual, slots, t, dt);
         if let Some(k) = r0.iter().position(|v| !v.is_finite()) {
             let (slot, i, j) = point(k);
             return Err(fail(Trouble::NotFinite { slot, i, j }));
@@ -255,7 +257,7 @@ impl<T: Real> Equilibrium<T> {
             boundaries,
             &homogeneous,
             slots,
-            t,
+            (t, dt),
         )
         .map_err(|k| {
             let (slot, i, j) = point(k.0);
@@ -302,7 +304,7 @@ impl<T: Real> Equilibrium<T> {
             ),
             Preconditioning::Multigrid => {
                 let finest = self
-                    .hierarchy(&fine, boundaries, &homogeneous, t)
+                    .hierarchy(&fine, boundaries, &homogeneous, (t, dt))
                     .map_err(|(l, k, value)| {
                         fail(Trouble::Coarse { level: l, unknown: k, value })
                     })?;
@@ -333,7 +335,7 @@ impl<T: Real> Equilibrium<T> {
         write(model, slots, &u);
         // The residual of the new state, as the step will see it.
         copy_state(&*model, &mut *self.residual);
-        let mut r = evaluate(&mut *self.residual, slots, t);
+        let mut r = evaluate(&mut *self.residual, slots, t, dt);
         for k in 0..r.len() {
             if determined[k] {
                 r[k] = 0.0;
@@ -359,7 +361,7 @@ impl<T: Real> Equilibrium<T> {
         fine: &GridLevel<T>,
         boundaries: &Boundaries,
         homogeneous: &Arc<Boundaries>,
-        t: f64,
+        (t, dt): (f64, f64),
     ) -> Result<GridLevel<T>, (usize, usize, f64)> {
         if self.coarse.is_empty() {
             let mut g = fine.grid;
@@ -387,7 +389,7 @@ impl<T: Real> Equilibrium<T> {
                 boundaries,
                 homogeneous,
                 fine.slots,
-                t,
+                (t, dt),
             )
             .map_err(|(k, v)| (l + 1, k, v))?;
             source = op.clone();
@@ -412,6 +414,7 @@ impl<T: Real> Equilibrium<T> {
             diagonal: fine.diagonal.clone(),
             sign: fine.sign,
             t,
+            dt,
             next: Mutex::new(next),
             coarse,
         })
@@ -427,7 +430,7 @@ fn level<T: Real>(
     boundaries: &Boundaries,
     homogeneous: &Arc<Boundaries>,
     slots: &'static [usize],
-    t: f64,
+    (t, dt): (f64, f64),
 ) -> Result<GridLevel<T>, (usize, f64)> {
     let (grid, location, determined) = {
         let mut op = operator.lock().unwrap_or_else(|e| e.into_inner());
@@ -444,7 +447,7 @@ fn level<T: Real>(
         (grid, op.info().slots[slots[0]].location, determined)
     };
     homogeneous.apply(diagonal);
-    let mut d = evaluate(diagonal, slots, t);
+    let mut d = evaluate(diagonal, slots, t, dt);
     for k in 0..d.len() {
         if determined[k] {
             d[k] = 1.0;
@@ -477,6 +480,7 @@ fn level<T: Real>(
         diagonal: d,
         sign,
         t,
+        dt,
         next: Mutex::new(None),
         coarse: None,
     })

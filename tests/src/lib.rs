@@ -27,6 +27,7 @@ stagger_macros::model!("models/fracture_static.pf");
 stagger_macros::model!("tests/fixtures/models/poisson.pf");
 stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");
 stagger_macros::model!("tests/fixtures/models/cahn_hilliard.pf");
+stagger_macros::model!("models/at2.pf");
 
 pub mod fuzz;
 pub mod harness;

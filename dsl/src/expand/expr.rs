@@ -152,6 +152,10 @@ impl Expander<'_> {
         if ident.name == "t" {
             return Ok(Value::scalar(self.module.arena.time()));
         }
+        // The time step, unless the model names something `dt` itself.
+        if ident.name == "dt" && !self.names.contains_key("dt") {
+            return Ok(Value::scalar(self.module.arena.time_step()));
+        }
         let Some(&(sym, _)) = self.names.get(&ident.name) else {
             let d = if BUILTIN_FUNCTIONS.contains(&ident.name.as_str()) {
                 Diagnostic::new(

@@ -17,6 +17,9 @@ stagger_macros::model!("antiplane.pf");
 // Chapter 2's model with the elasticity at equilibrium (models/fracture_static.pf).
 stagger_macros::model!("fracture_static.pf");
 
+// Quasi-static AT2 fracture (models/at2.pf).
+stagger_macros::model!("at2.pf");
+
 pub mod handwritten;
 pub mod naive;
 pub mod stability;
@@ -38,5 +41,6 @@ pub fn entries() -> Vec<ModelEntry> {
         },
         stagger_app::model_entry!(antiplane),
         stagger_app::model_entry!(fracture_static),
+        stagger_app::model_entry!(at2),
     ]
 }

@@ -196,6 +196,11 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
     let report = eq
         .solve(&mut m, &bcs, 0.0, 0.0, options)
         .unwrap_or_else(|e| panic!("n = {n}: {e}"));
+    // The residual of the state written, evaluated afresh (its halos refilled by
+    // the odd mirror), meets the tolerance the Krylov method met; a factor of 2
+    // for the difference between its recursive residual and a fresh one.
+    let tol = options.settings.tolerance;
+    assert!(report.equilibrium <= 2.0 * tol, "n = {n}: fresh residual {:e}", report.equilibrium);
     let c = m.field("c").unwrap();
     let mut err = 0.0_f64;
     for j in 0..n {

@@ -333,7 +333,9 @@ impl<T: Real> Equilibrium<T> {
             .map(|((u, dx), fixed)| if *fixed { *u } else { u + dx })
             .collect();
         write(model, slots, &u);
-        // The residual of the new state, as the step will see it.
+        // The residual of the new state, as the step will see it: halos filled
+        // from the new interior first.
+        boundaries.apply(model);
         copy_state(&*model, &mut *self.residual);
         let mut r = evaluate(&mut *self.residual, slots, t, dt);
         for k in 0..r.len() {

@@ -135,7 +135,9 @@ impl<'a> LinearPart<'a> {
                 let (la, lb) = (self.of(a)?, self.of(b)?);
                 self.arena.with_span(span, |ar| ar.select(c, la, lb))
             }
-            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => self.arena.num(0.0),
+            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
+                self.arena.num(0.0)
+            }
         };
         self.memo.insert(id, l);
         Ok(l)

@@ -314,8 +314,14 @@ impl Module {
     /// Each field with a stress (a `traction` clause on its update or its solve),
     /// with the `let` that is the stress, in statement order.
     pub fn tractions(&self) -> Vec<(usize, usize)> {
-        let updates = self.updates.iter().filter_map(|u| Some((u.field, u.traction?)));
-        let solves = self.solves.iter().filter_map(|s| Some((s.field, s.traction?)));
+        let updates = self
+            .updates
+            .iter()
+            .filter_map(|u| Some((u.field, u.traction?)));
+        let solves = self
+            .solves
+            .iter()
+            .filter_map(|s| Some((s.field, s.traction?)));
         updates.chain(solves).collect()
     }
 

@@ -228,7 +228,9 @@ impl<'m> Placer<'m> {
     fn infer_node(&mut self, id: SymId) -> Result<Natural, Diagnostic> {
         let node = self.m.arena.node(id).clone();
         match node {
-            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => Ok(Natural::Free),
+            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
+                Ok(Natural::Free)
+            }
             Node::Leaf(SymLeaf::Slot(s)) => Ok(Natural::At(self.m.decl.slots[s as usize].location)),
             Node::Leaf(SymLeaf::Let(c)) => {
                 let comp = &self.m.let_comps[c as usize];

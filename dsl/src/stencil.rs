@@ -403,7 +403,12 @@ impl Program {
         for id in &order {
             let node = self.arena.node(*id);
             let text = match node {
-                Node::Leaf(_) | Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
+                Node::Leaf(_)
+                | Node::Num(_)
+                | Node::Param(_)
+                | Node::Spacing(_)
+                | Node::Time
+                | Node::TimeStep => {
                     names.insert(*id, self.display(*id));
                     continue;
                 }

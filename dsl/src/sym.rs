@@ -168,7 +168,9 @@ impl<'a> Differentiator<'a> {
         memo: &mut HashMap<SymId, SymId>,
     ) -> Result<SymId, Diagnostic> {
         Ok(match self.arena.node(id).clone() {
-            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => self.arena.num(0.0),
+            Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
+                self.arena.num(0.0)
+            }
             Node::Neg(x) => {
                 let dx = self.diff_memo(x, var, memo)?;
                 self.arena.neg(dx)
@@ -362,7 +364,12 @@ pub fn apply(
 ) -> SymId {
     if matches!(
         arena.node(value),
-        Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep | Node::Leaf(_)
+        Node::Num(_)
+            | Node::Param(_)
+            | Node::Spacing(_)
+            | Node::Time
+            | Node::TimeStep
+            | Node::Leaf(_)
     ) {
         return value;
     }

@@ -52,8 +52,14 @@ fn a_solve_that_cannot_converge_stops_the_run_with_exit_code_3() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("the solve for `u` at t = 0"), "{err}");
-    assert!(err.contains("BiCGStab reached its iteration cap after 2 iterations"), "{err}");
-    assert!(err.contains("without reaching the relative residual 1e-8; residuals: "), "{err}");
+    assert!(
+        err.contains("BiCGStab reached its iteration cap after 2 iterations"),
+        "{err}"
+    );
+    assert!(
+        err.contains("without reaching the relative residual 1e-8; residuals: "),
+        "{err}"
+    );
     assert!(err.contains("nothing was run"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }

@@ -13,13 +13,13 @@
 //! is run up to 256^2 only (its iterations grow about fourfold per refinement:
 //! the hourglass modes of the staggered strain are beyond its coarse grids).
 
-use std::f64::consts::PI;
-use std::time::Instant;
 use stagger_runtime::boundary::{Boundaries, Plane, Rule};
 use stagger_runtime::solve::Settings;
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning, Trouble};
 use stagger_runtime::{Grid, Model};
 use stagger_tests::{elastic_plate, fracture, poisson};
+use std::f64::consts::PI;
+use std::time::Instant;
 
 fn options(preconditioner: Preconditioning) -> Options {
     Options {
@@ -50,10 +50,26 @@ fn poisson_model(n: usize) -> (Box<dyn Model<f64>>, Boundaries) {
     let grid = Grid::new(n, n, h, h);
     let mut m: Box<dyn Model<f64>> = Box::new(poisson::Poisson::<f64>::new(grid));
     m.field_mut("f").unwrap().fill_with(&grid, |x, y| {
-        x.exp() * (PI * y).sin() * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
+        x.exp()
+            * (PI * y).sin()
+            * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
     });
-    let odd = Rule::Mirror { odd: true, plane: Plane::Vertex };
-    let rules = m.info().slots.iter().map(|s| if s.field == "c" { [odd; 4] } else { [Rule::Copy; 4] }).collect();
+    let odd = Rule::Mirror {
+        odd: true,
+        plane: Plane::Vertex,
+    };
+    let rules = m
+        .info()
+        .slots
+        .iter()
+        .map(|s| {
+            if s.field == "c" {
+                [odd; 4]
+            } else {
+                [Rule::Copy; 4]
+            }
+        })
+        .collect();
     let mut bcs = Boundaries::new(rules);
     bcs.capture(&*m);
     bcs.apply(&mut *m);
@@ -68,14 +84,26 @@ fn plate_model(n: usize) -> (Box<dyn Model<f64>>, Boundaries) {
     m.params.lambda = lambda;
     m.params.mu = mu;
     let b = |x: f64, y: f64, k: usize| {
-        let (sx, cx, sy, cy) = ((PI * x).sin(), (PI * x).cos(), (PI * y).sin(), (PI * y).cos());
+        let (sx, cx, sy, cy) = (
+            (PI * x).sin(),
+            (PI * x).cos(),
+            (PI * y).sin(),
+            (PI * y).cos(),
+        );
         let (s2, c2) = ((2.0 * PI * x).sin(), (2.0 * PI * x).cos());
         let lap = [-2.0 * PI * PI * sx * sy, -2.5 * PI * PI * s2 * sy];
-        let gd = [-PI * PI * sx * sy + PI * PI * c2 * cy, PI * PI * cx * cy - 0.5 * PI * PI * s2 * sy];
+        let gd = [
+            -PI * PI * sx * sy + PI * PI * c2 * cy,
+            PI * PI * cx * cy - 0.5 * PI * PI * s2 * sy,
+        ];
         -(mu * lap[k] + (lambda + mu) * gd[k])
     };
-    m.field_mut("b.x").unwrap().fill_with(&grid, |x, y| b(x, y, 0));
-    m.field_mut("b.y").unwrap().fill_with(&grid, |x, y| b(x, y, 1));
+    m.field_mut("b.x")
+        .unwrap()
+        .fill_with(&grid, |x, y| b(x, y, 0));
+    m.field_mut("b.y")
+        .unwrap()
+        .fill_with(&grid, |x, y| b(x, y, 1));
     let rules = m.info().slots.iter().map(|_| [Rule::Hold; 4]).collect();
     let mut bcs = Boundaries::new(rules);
     bcs.capture(&m);
@@ -105,7 +133,10 @@ fn explicit_step(n: usize) -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let sizes: Vec<usize> = match args.iter().position(|a| a == "--sizes") {
-        Some(k) => args[k + 1].split(',').map(|s| s.parse().expect("a size")).collect(),
+        Some(k) => args[k + 1]
+            .split(',')
+            .map(|s| s.parse().expect("a size"))
+            .collect(),
         None => vec![128, 256, 512, 1024],
     };
     let show = |r: (Option<usize>, f64)| match r.0 {
@@ -113,11 +144,16 @@ fn main() {
         None => format!("> 20000 | {:.3}", r.1),
     };
     println!("threads: {}", stagger_runtime::rayon::current_num_threads());
-    println!("| problem | n^2 | Jacobi-CG iterations | s | multigrid-CG iterations | s | explicit ch3 step, s | Jacobi solve / step |");
+    println!(
+        "| problem | n^2 | Jacobi-CG iterations | s | multigrid-CG iterations | s | explicit ch3 step, s | Jacobi solve / step |"
+    );
     println!("|---|---|---|---|---|---|---|---|");
     for &n in &sizes {
         let step = explicit_step(n);
-        for (name, build) in [("Poisson (cells)", poisson_model as fn(usize) -> _), ("plate (vertices)", plate_model)] {
+        for (name, build) in [
+            ("Poisson (cells)", poisson_model as fn(usize) -> _),
+            ("plate (vertices)", plate_model),
+        ] {
             let (mut m, bcs) = build(n);
             let j = solve(&mut *m, &bcs, &options(Preconditioning::Jacobi));
             let mg = if name.starts_with("plate") && n > 256 {
@@ -126,7 +162,11 @@ fn main() {
                 let (mut m, bcs) = build(n);
                 show(solve(&mut *m, &bcs, &options(Preconditioning::Multigrid)))
             };
-            println!("| {name} | {n}^2 | {} | {mg} | {step:.5} | {:.0} |", show(j), j.1 / step);
+            println!(
+                "| {name} | {n}^2 | {} | {mg} | {step:.5} | {:.0} |",
+                show(j),
+                j.1 / step
+            );
         }
     }
 }

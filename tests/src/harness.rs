@@ -73,7 +73,11 @@ impl Reference {
     pub fn of_kernel(source: &str, k: usize, which: &str, model: &dyn Model<f64>) -> Self {
         let compiled = stagger_dsl::compile("model.pf", source, Strategy::Fused)
             .unwrap_or_else(|d| panic!("{d}"));
-        let kernels = compiled.solves.into_iter().nth(k).expect("a solve of that index");
+        let kernels = compiled
+            .solves
+            .into_iter()
+            .nth(k)
+            .expect("a solve of that index");
         let kernel = match which {
             "residual" => kernels.residual,
             "operator" => kernels.operator,
@@ -91,12 +95,7 @@ impl Reference {
             .collect();
         let mut free = vec![[false; 4]; program.decl.fields.len()];
         for (t, name) in model.info().traction.iter().enumerate() {
-            if let Some(f) = program
-                .decl
-                .fields
-                .iter()
-                .position(|f| f.name == *name)
-            {
+            if let Some(f) = program.decl.fields.iter().position(|f| f.name == *name) {
                 free[f] = model.free_sides(t).0;
             }
         }

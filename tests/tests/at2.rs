@@ -21,13 +21,21 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
     let e = lambda + 2.0 * mu;
     let bcs = periodic(&m);
     let options = Options {
-        settings: Settings { tolerance: 1e-12, max_iterations: 1000 },
+        settings: Settings {
+            tolerance: 1e-12,
+            max_iterations: 1000,
+        },
         ..Options::default()
     };
     let mut solve_u = Equilibrium::new(&m, 0).unwrap();
     let mut solve_d = Equilibrium::new(&m, 1).unwrap();
     assert_eq!((solve_u.info().field, solve_d.info().field), ("u", "alpha"));
-    let s_xx = m.info().derived.iter().position(|d| d.name == "s.xx").unwrap();
+    let s_xx = m
+        .info()
+        .derived
+        .iter()
+        .position(|d| d.name == "s.xx")
+        .unwrap();
     let eps_c = (gc / (3.0 * e * l)).sqrt();
     let steps = 600;
     let mut peak = (0.0_f64, 0.0);
@@ -37,16 +45,23 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
         m.params.exx = eps;
         let t = k as f64;
         bcs.apply(&mut m);
-        solve_u.solve(&mut m, &bcs, t, 1.0, &options).unwrap_or_else(|e| panic!("{e}"));
+        solve_u
+            .solve(&mut m, &bcs, t, 1.0, &options)
+            .unwrap_or_else(|e| panic!("{e}"));
         bcs.apply(&mut m);
         m.step(t, 1.0); // H = max(H, psi)
         bcs.apply(&mut m);
-        solve_d.solve(&mut m, &bcs, t, 1.0, &options).unwrap_or_else(|e| panic!("{e}"));
+        solve_d
+            .solve(&mut m, &bcs, t, 1.0, &options)
+            .unwrap_or_else(|e| panic!("{e}"));
         bcs.apply(&mut m);
         let sigma = m.derived(s_xx, t)[[3, 3]];
         let alpha = m.field("alpha").unwrap().get(3, 3);
         // The damage only grows (the history only grows, the load is monotone).
-        assert!(alpha >= last_alpha - 1e-12, "damage fell from {last_alpha} to {alpha}");
+        assert!(
+            alpha >= last_alpha - 1e-12,
+            "damage fell from {last_alpha} to {alpha}"
+        );
         last_alpha = alpha;
         if sigma > peak.0 {
             peak = (sigma, eps);
@@ -58,6 +73,14 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
         peak.0, peak.1
     );
     // Within 1%: the load steps sample the peak to (3 eps_c / 600)^2 / eps_c^2, about 3e-5.
-    assert!((peak.0 / strength - 1.0).abs() < 0.01, "peak {} against {strength}", peak.0);
-    assert!((peak.1 / eps_c - 1.0).abs() < 0.02, "peak strain {} against {eps_c}", peak.1);
+    assert!(
+        (peak.0 / strength - 1.0).abs() < 0.01,
+        "peak {} against {strength}",
+        peak.0
+    );
+    assert!(
+        (peak.1 / eps_c - 1.0).abs() < 0.02,
+        "peak strain {} against {eps_c}",
+        peak.1
+    );
 }

@@ -6,13 +6,13 @@
 //! elasticity of the thesis (eqs 2.2.4-2.2.16) without inertia, under a body force
 //! `b` and a thermal strain `theta`.
 
-use std::f64::consts::PI;
 use stagger_runtime::boundary::{Boundaries, Rule};
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning, Trouble};
 use stagger_runtime::solve::{Failure, Settings};
 use stagger_runtime::{FreeSides, Grid, Model};
-use stagger_tests::{elastic_plate, fracture_static, poisson};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
+use stagger_tests::{elastic_plate, fracture_static, poisson};
+use std::f64::consts::PI;
 
 /// Rules for every slot: `u` by `u_rule`, the inputs copied outward.
 fn rules(model: &dyn Model<f64>, u_rule: Rule) -> Vec<[Rule; 4]> {
@@ -20,7 +20,13 @@ fn rules(model: &dyn Model<f64>, u_rule: Rule) -> Vec<[Rule; 4]> {
         .info()
         .slots
         .iter()
-        .map(|s| if s.field == "u" { [u_rule; 4] } else { [Rule::Copy; 4] })
+        .map(|s| {
+            if s.field == "u" {
+                [u_rule; 4]
+            } else {
+                [Rule::Copy; 4]
+            }
+        })
         .collect()
 }
 
@@ -43,7 +49,11 @@ fn multigrid(tolerance: f64) -> Options {
 
 /// Each kernel's step of `model` from a random state, beside the interpreter of
 /// the same kernel's IR: the same operations in the same order, so the same bits.
-fn assert_kernels_bitwise(model: &dyn Model<f64>, source: &str, range: &dyn Fn(&str) -> (f64, f64)) {
+fn assert_kernels_bitwise(
+    model: &dyn Model<f64>,
+    source: &str,
+    range: &dyn Fn(&str) -> (f64, f64),
+) {
     let grid = *model.grid();
     let kernels = model.solve_kernels(0).expect("a model with a solve");
     let unknown: Vec<usize> = model.info().solves[0].slots.to_vec();
@@ -64,8 +74,14 @@ fn assert_kernels_bitwise(model: &dyn Model<f64>, source: &str, range: &dyn Fn(&
         reference.step(0.0, 0.0);
         for &s in &unknown {
             let name = kernel.info().slots[s].name;
-            let (a, b) = (kernel.slot(s).unwrap(), reference.fields[s].as_ref().unwrap());
-            assert!(a.interior().iter().all(|v| v.is_finite()), "{which}: {name}");
+            let (a, b) = (
+                kernel.slot(s).unwrap(),
+                reference.fields[s].as_ref().unwrap(),
+            );
+            assert!(
+                a.interior().iter().all(|v| v.is_finite()),
+                "{which}: {name}"
+            );
             assert_eq!(max_diff(a, b), 0.0, "{which} kernel, slot {name}");
         }
         assert_eq!(unknown.len(), 2, "{which}: both components of u compared");
@@ -96,7 +112,12 @@ fn solve_kernels_match_interpreter_bitwise() {
 /// on the unit square, zero on its sides, and the body force that holds it:
 /// `b = -(mu lap u + (lambda + mu) grad div u)` (Navier's equation).
 fn manufactured(lambda: f64, mu: f64, x: f64, y: f64) -> ([f64; 2], [f64; 2]) {
-    let (sx, cx, sy, cy) = ((PI * x).sin(), (PI * x).cos(), (PI * y).sin(), (PI * y).cos());
+    let (sx, cx, sy, cy) = (
+        (PI * x).sin(),
+        (PI * x).cos(),
+        (PI * y).sin(),
+        (PI * y).cos(),
+    );
     let (s2, c2) = ((2.0 * PI * x).sin(), (2.0 * PI * x).cos());
     let u = [sx * sy, 0.5 * s2 * sy];
     let lap = [-2.0 * PI * PI * sx * sy, -2.5 * PI * PI * s2 * sy];
@@ -121,7 +142,12 @@ fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
     let mut m = elastic_plate::ElasticPlate::<f64>::new(grid);
     m.params.lambda = lambda;
     m.params.mu = mu;
-    for (slot, comp, of_u) in [("u.x", 0, true), ("u.y", 1, true), ("b.x", 0, false), ("b.y", 1, false)] {
+    for (slot, comp, of_u) in [
+        ("u.x", 0, true),
+        ("u.y", 1, true),
+        ("b.x", 0, false),
+        ("b.y", 1, false),
+    ] {
         m.field_mut(slot).unwrap().fill_with(&grid, |x, y| {
             let (u, b) = manufactured(lambda, mu, x, y);
             if of_u { u[comp] } else { b[comp] }
@@ -140,7 +166,11 @@ fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
         .solve(&mut m, &bcs, 0.0, 0.0, options)
         .unwrap_or_else(|e| panic!("n = {n}: {e}"));
     assert_eq!(report.modes, 0, "held sides leave no rigid-body mode");
-    assert!(report.equilibrium <= 1e-10, "equilibrium residual {}", report.equilibrium);
+    assert!(
+        report.equilibrium <= 1e-10,
+        "equilibrium residual {}",
+        report.equilibrium
+    );
     let error = ["u.x", "u.y"]
         .iter()
         .zip(&exact)
@@ -156,12 +186,18 @@ fn manufactured_plate_converges_at_second_order() {
         .map(|&n| manufactured_error(n, &options(1e-11)))
         .collect();
     let errors: Vec<f64> = runs.iter().map(|r| r.0).collect();
-    eprintln!("manufactured plate: max errors at n = 16, 32, 64: {errors:?} (Jacobi-CG iterations {:?})", runs.iter().map(|r| r.1).collect::<Vec<_>>());
+    eprintln!(
+        "manufactured plate: max errors at n = 16, 32, 64: {errors:?} (Jacobi-CG iterations {:?})",
+        runs.iter().map(|r| r.1).collect::<Vec<_>>()
+    );
     for w in errors.windows(2) {
         let order = (w[0] / w[1]).log2();
         // Second order in space: halving h divides the error by 4; 1.9 allows the
         // pre-asymptotic terms at n = 16.
-        assert!(order > 1.9, "order {order:.2} between successive grids: {errors:?}");
+        assert!(
+            order > 1.9,
+            "order {order:.2} between successive grids: {errors:?}"
+        );
     }
 }
 
@@ -174,11 +210,11 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
     let h = 1.0 / n as f64;
     let grid = Grid::new(n, n, h, h);
     let mut m = poisson::Poisson::<f64>::new(grid);
-    m.field_mut("f")
-        .unwrap()
-        .fill_with(&grid, |x, y| {
-            x.exp() * (PI * y).sin() * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
-        });
+    m.field_mut("f").unwrap().fill_with(&grid, |x, y| {
+        x.exp()
+            * (PI * y).sin()
+            * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
+    });
     let mirror = Rule::Mirror {
         odd: true,
         plane: stagger_runtime::boundary::Plane::Vertex,
@@ -187,7 +223,13 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
         .info()
         .slots
         .iter()
-        .map(|s| if s.field == "c" { [mirror; 4] } else { [Rule::Copy; 4] })
+        .map(|s| {
+            if s.field == "c" {
+                [mirror; 4]
+            } else {
+                [Rule::Copy; 4]
+            }
+        })
         .collect();
     let mut bcs = Boundaries::new(rules);
     bcs.capture(&m);
@@ -200,7 +242,11 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
     // the odd mirror), meets the tolerance the Krylov method met; a factor of 2
     // for the difference between its recursive residual and a fresh one.
     let tol = options.settings.tolerance;
-    assert!(report.equilibrium <= 2.0 * tol, "n = {n}: fresh residual {:e}", report.equilibrium);
+    assert!(
+        report.equilibrium <= 2.0 * tol,
+        "n = {n}: fresh residual {:e}",
+        report.equilibrium
+    );
     let c = m.field("c").unwrap();
     let mut err = 0.0_f64;
     for j in 0..n {
@@ -221,12 +267,17 @@ fn multigrid_iterations_stay_flat_for_poisson() {
     for n in [32, 64, 128, 256] {
         let (ej, ij) = poisson_solve(n, &options(1e-10));
         let (em, im) = poisson_solve(n, &multigrid(1e-10));
-        assert!((ej - em).abs() <= 1e-6 * ej, "n = {n}: errors {ej:e} and {em:e}");
+        assert!(
+            (ej - em).abs() <= 1e-6 * ej,
+            "n = {n}: errors {ej:e} and {em:e}"
+        );
         jacobi.push(ij);
         mg.push(im);
         errors.push(em);
     }
-    eprintln!("poisson: errors {errors:?}; iterations at n = 32..256: Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}");
+    eprintln!(
+        "poisson: errors {errors:?}; iterations at n = 32..256: Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}"
+    );
     assert!(jacobi[3] >= 6 * jacobi[0], "Jacobi {jacobi:?}");
     assert!(mg[3] <= mg[0] + 8, "multigrid {mg:?}");
 }
@@ -244,7 +295,10 @@ fn multigrid_solves_the_plate_to_the_same_solution() {
         let (ej, ij) = manufactured_error(n, &options(1e-10));
         let (em, im) = manufactured_error(n, &multigrid(1e-10));
         // Both solve the same discrete problem to 1e-10 of the forces.
-        assert!((ej - em).abs() <= 1e-6 * ej, "n = {n}: errors {ej:e} and {em:e}");
+        assert!(
+            (ej - em).abs() <= 1e-6 * ej,
+            "n = {n}: errors {ej:e} and {em:e}"
+        );
         jacobi.push(ij);
         mg.push(im);
     }
@@ -276,7 +330,12 @@ fn uniformly_heated_free_plate_expands_without_stress_in_one_solve() {
     assert_eq!(report.modes, 3, "two translations and the rotation");
     bcs.apply(&mut m);
     let derived = |name: &str| {
-        let k = m.info().derived.iter().position(|d| d.name == name).unwrap();
+        let k = m
+            .info()
+            .derived
+            .iter()
+            .position(|d| d.name == name)
+            .unwrap();
         m.derived(k, 0.0)
     };
     let (exx, eyy, exy) = (derived("eps.xx"), derived("eps.yy"), derived("eps.xy"));
@@ -298,9 +357,15 @@ fn uniformly_heated_free_plate_expands_without_stress_in_one_solve() {
     }
     // The solve stops at 1e-12 of the forces; the operator's condition number on
     // 40 x 30 cells (about 1e3) takes that to about 1e-9 of the strain.
-    assert!(worst_strain <= 1e-8 * theta, "strain off theta/2 by {worst_strain:e}");
+    assert!(
+        worst_strain <= 1e-8 * theta,
+        "strain off theta/2 by {worst_strain:e}"
+    );
     let k_theta = (2.0 + 1.0) * theta;
-    assert!(worst_stress <= 1e-8 * k_theta, "stress {worst_stress:e} in a free expansion");
+    assert!(
+        worst_stress <= 1e-8 * k_theta,
+        "stress {worst_stress:e} in a free expansion"
+    );
 }
 
 /// A cap of a few iterations cannot reach the tolerance: the solve fails with
@@ -333,7 +398,11 @@ fn a_solve_that_does_not_converge_says_so_and_keeps_the_state() {
     assert!(text.contains("solve for `u` at t = 0.5"), "{text}");
     assert!(text.contains("solve div(sigma) + b = 0 for u"), "{text}");
     assert!(text.contains("iteration cap"), "{text}");
-    assert_eq!(max_diff(m.field("u.x").unwrap(), &before), 0.0, "state kept");
+    assert_eq!(
+        max_diff(m.field("u.x").unwrap(), &before),
+        0.0,
+        "state kept"
+    );
 }
 
 /// `|y.Ax - x.Ay| / |y.Ax|` for random `x`, `y` and the operator kernel of
@@ -389,11 +458,23 @@ fn operator_symmetry_decides_the_method() {
     let plate_gap = asymmetry(&plate);
     let mut fracture = fracture_static::build::<f64>(grid, &[false, true, false]);
     randomize(&mut *fracture, &mut Rng::new(3), &|name| {
-        if name == "phi" { (0.0, 1.0) } else { (0.0, 0.0) }
+        if name == "phi" {
+            (0.0, 1.0)
+        } else {
+            (0.0, 0.0)
+        }
     });
     let fracture_gap = asymmetry(&*fracture);
-    eprintln!("asymmetry |y.Ax - x.Ay| / |y.Ax|: plate {plate_gap:.2e}, quasi-static fracture {fracture_gap:.2e}");
+    eprintln!(
+        "asymmetry |y.Ax - x.Ay| / |y.Ax|: plate {plate_gap:.2e}, quasi-static fracture {fracture_gap:.2e}"
+    );
     // Round-off of sums of about 2e3 terms of order one.
-    assert!(plate_gap < 1e-12, "plate operator asymmetric by {plate_gap:e}");
-    assert!(fracture_gap > 1e-3, "fracture operator asymmetric by only {fracture_gap:e}");
+    assert!(
+        plate_gap < 1e-12,
+        "plate operator asymmetric by {plate_gap:e}"
+    );
+    assert!(
+        fracture_gap > 1e-3,
+        "fracture operator asymmetric by only {fracture_gap:e}"
+    );
 }

@@ -2,13 +2,13 @@
 //! step): the kernels against the interpreter, the time order of backward Euler on
 //! a diffusion, and Cahn-Hilliard at a hundred times its explicit limit.
 
-use std::f64::consts::PI;
 use stagger_runtime::boundary::{Boundaries, Plane, Rule};
 use stagger_runtime::solve::Settings;
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options};
 use stagger_runtime::{Grid, Location, Model};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
 use stagger_tests::{cahn_hilliard, implicit_diffusion};
+use std::f64::consts::PI;
 
 fn options() -> Options {
     Options {
@@ -21,11 +21,19 @@ fn options() -> Options {
 }
 
 /// One step as a run takes it: the explicit part, the halos, the implicit solve.
-fn step(m: &mut dyn Model<f64>, eq: &mut Equilibrium<f64>, bcs: &Boundaries, t: f64, dt: f64) -> usize {
+fn step(
+    m: &mut dyn Model<f64>,
+    eq: &mut Equilibrium<f64>,
+    bcs: &Boundaries,
+    t: f64,
+    dt: f64,
+) -> usize {
     bcs.apply(m);
     m.step(t, dt);
     bcs.apply(m);
-    let r = eq.solve(m, bcs, t + dt, dt, &options()).unwrap_or_else(|e| panic!("{e}"));
+    let r = eq
+        .solve(m, bcs, t + dt, dt, &options())
+        .unwrap_or_else(|e| panic!("{e}"));
     r.iterations
 }
 
@@ -33,13 +41,26 @@ fn step(m: &mut dyn Model<f64>, eq: &mut Equilibrium<f64>, bcs: &Boundaries, t: 
 fn implicit_kernels_match_interpreter_bitwise() {
     let grid = Grid::new(15, 13, 0.3, 0.3);
     let models: Vec<(Box<dyn Model<f64>>, &str)> = vec![
-        (Box::new(implicit_diffusion::ImplicitDiffusion::<f64>::new(grid)), implicit_diffusion::SOURCE),
-        (Box::new(cahn_hilliard::CahnHilliard::<f64>::new(grid)), cahn_hilliard::SOURCE),
+        (
+            Box::new(implicit_diffusion::ImplicitDiffusion::<f64>::new(grid)),
+            implicit_diffusion::SOURCE,
+        ),
+        (
+            Box::new(cahn_hilliard::CahnHilliard::<f64>::new(grid)),
+            cahn_hilliard::SOURCE,
+        ),
     ];
     for (model, source) in models {
-        assert!(model.info().solves[0].after_step, "an implicit part is solved after the step");
+        assert!(
+            model.info().solves[0].after_step,
+            "an implicit part is solved after the step"
+        );
         let k = model.solve_kernels(0).unwrap();
-        for (which, mut kernel) in [("residual", k.residual), ("operator", k.operator), ("diagonal", k.diagonal)] {
+        for (which, mut kernel) in [
+            ("residual", k.residual),
+            ("operator", k.operator),
+            ("diagonal", k.diagonal),
+        ] {
             randomize(&mut *kernel, &mut Rng::new(5), &|_| (0.0, 1.0));
             let bcs = periodic(&*kernel);
             bcs.apply(&mut *kernel);
@@ -49,7 +70,14 @@ fn implicit_kernels_match_interpreter_bitwise() {
             kernel.step(0.0, 0.07);
             reference.step(0.0, 0.07);
             let s = model.info().solves[0].slots[0];
-            assert_eq!(max_diff(kernel.slot(s).unwrap(), reference.fields[s].as_ref().unwrap()), 0.0, "{source:.20}: {which}");
+            assert_eq!(
+                max_diff(
+                    kernel.slot(s).unwrap(),
+                    reference.fields[s].as_ref().unwrap()
+                ),
+                0.0,
+                "{source:.20}: {which}"
+            );
         }
     }
 }
@@ -64,9 +92,25 @@ fn backward_euler_error(steps: usize) -> f64 {
     let grid = Grid::new(n, n, h, h);
     let mut m = implicit_diffusion::ImplicitDiffusion::<f64>::new(grid);
     m.params.D = 1.0;
-    m.field_mut("c").unwrap().fill_with(&grid, |x, y| (PI * x).sin() * (PI * y).sin());
-    let odd = Rule::Mirror { odd: true, plane: Plane::Vertex };
-    let rules = m.info().slots.iter().map(|s| if s.field == "c" { [odd; 4] } else { [Rule::Copy; 4] }).collect();
+    m.field_mut("c")
+        .unwrap()
+        .fill_with(&grid, |x, y| (PI * x).sin() * (PI * y).sin());
+    let odd = Rule::Mirror {
+        odd: true,
+        plane: Plane::Vertex,
+    };
+    let rules = m
+        .info()
+        .slots
+        .iter()
+        .map(|s| {
+            if s.field == "c" {
+                [odd; 4]
+            } else {
+                [Rule::Copy; 4]
+            }
+        })
+        .collect();
     let bcs = Boundaries::new(rules);
     let mut eq = Equilibrium::new(&m, 0).unwrap();
     let (t_end, dt) = (0.05, 0.05 / steps as f64);
@@ -89,7 +133,10 @@ fn backward_euler_error(steps: usize) -> f64 {
 
 #[test]
 fn backward_euler_is_first_order_in_time() {
-    let errors: Vec<f64> = [5, 10, 20, 40].iter().map(|&s| backward_euler_error(s)).collect();
+    let errors: Vec<f64> = [5, 10, 20, 40]
+        .iter()
+        .map(|&s| backward_euler_error(s))
+        .collect();
     eprintln!("backward Euler on the discrete mode, errors at 5/10/20/40 steps: {errors:?}");
     for w in errors.windows(2) {
         let order = (w[0] / w[1]).log2();
@@ -112,7 +159,9 @@ fn cahn_hilliard_run(dt: f64, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, usiz
     let grid = Grid::new(n, n, h, h);
     let mut m = cahn_hilliard::CahnHilliard::<f64>::new(grid);
     let mut rng = Rng::new(11);
-    m.field_mut("c").unwrap().fill_with(&grid, |x, _| 0.5 + 0.05 * (2.0 * PI * x / 16.0).cos());
+    m.field_mut("c")
+        .unwrap()
+        .fill_with(&grid, |x, _| 0.5 + 0.05 * (2.0 * PI * x / 16.0).cos());
     {
         let c = m.field_mut("c").unwrap();
         for v in c.interior_mut().iter_mut() {
@@ -149,8 +198,15 @@ fn cahn_hilliard_at_a_hundred_times_the_explicit_limit() {
     let (c_small, _, _, its_small) = cahn_hilliard_run(dt / 10.0, t_end);
     let m0 = 0.5 * 64.0 * 64.0;
     let drift = mass.iter().map(|m| (m - mass[0]).abs()).fold(0.0, f64::max);
-    let rises = energy.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
-    let diff = c.iter().zip(&c_small).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let rises = energy
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::MIN, f64::max);
+    let diff = c
+        .iter()
+        .zip(&c_small)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     let spread = c.iter().fold(0.0_f64, |a, v| a.max((v - 0.5).abs()));
     eprintln!(
         "Cahn-Hilliard, dt = {dt:.3e} (100x the limit) to t = {t_end:.3}: mass drift {drift:.2e} of {m0}, \
@@ -161,11 +217,17 @@ fn cahn_hilliard_at_a_hundred_times_the_explicit_limit() {
     );
     // Round-off of sums of 4096 values near 1/2 over 600 steps.
     assert!(drift <= 1e-10, "mass drifted by {drift:e}");
-    assert!(rises <= 1e-12 * energy[0].abs().max(1.0), "free energy rose by {rises:e}");
+    assert!(
+        rises <= 1e-12 * energy[0].abs().max(1.0),
+        "free energy rose by {rises:e}"
+    );
     assert!(energy[energy.len() - 1] < energy[0], "no coarsening");
     // The spinodal mode grew from 0.05 (by exp(0.107 t) = 1.48 at t = 3.66, to
     // about 0.074, less what the noise lost), and both step sizes agree to the
     // first-order time error of the large steps (1e-3 of the concentration).
-    assert!(spread > 0.065, "the spinodal mode did not grow: |c - 1/2| <= {spread}");
+    assert!(
+        spread > 0.065,
+        "the spinodal mode did not grow: |c - 1/2| <= {spread}"
+    );
     assert!(diff <= 1e-3, "states differ by {diff}");
 }

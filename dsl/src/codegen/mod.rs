@@ -118,7 +118,10 @@ pub fn generate(
             let mut used = used_with_derived(prog, &switches, &step.derived_list);
             // The kernels of the solves read the model's arrays (a body force
             // only the equilibrium reads): the model holds them.
-            for k in solve_kernels.iter().flat_map(|k| [&k.residual, &k.operator, &k.diagonal]) {
+            for k in solve_kernels
+                .iter()
+                .flat_map(|k| [&k.residual, &k.operator, &k.diagonal])
+            {
                 for (u, v) in used.iter_mut().zip(k.program.used_slots(&switches)) {
                     *u |= v;
                 }

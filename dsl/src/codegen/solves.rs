@@ -60,7 +60,10 @@ pub fn solves(prog: &Program, kernels: &[Kernels]) -> Solves {
         let (line, text) = prog.decl.file.line_of(s.span);
         let statement = text.trim();
         let name = &field.name;
-        let slots = field.slots.iter().map(|&s| Literal::usize_unsuffixed(s as usize));
+        let slots = field
+            .slots
+            .iter()
+            .map(|&s| Literal::usize_unsuffixed(s as usize));
         let method = s.method.name();
         let after = s.implicit;
         info.push(quote! {

@@ -78,10 +78,12 @@ impl Derivative<'_> {
                 let one = (di, dj) == t;
                 self.prog.arena.num(if one { 1.0 } else { 0.0 })
             }
-            Node::Leaf(Access::Inter { id, di, dj }) => match self.inter(id, (t.0 - di, t.1 - dj)) {
-                Some(k) => self.prog.arena.leaf(Access::Inter { id: k, di, dj }),
-                None => self.prog.arena.num(0.0),
-            },
+            Node::Leaf(Access::Inter { id, di, dj }) => {
+                match self.inter(id, (t.0 - di, t.1 - dj)) {
+                    Some(k) => self.prog.arena.leaf(Access::Inter { id: k, di, dj }),
+                    None => self.prog.arena.num(0.0),
+                }
+            }
             Node::Neg(a) => {
                 let da = self.of(a, t);
                 self.prog.arena.neg(da)

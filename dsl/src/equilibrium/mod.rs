@@ -15,9 +15,9 @@ mod diagonal;
 
 use crate::diagnostic::Diagnostic;
 use crate::module::{Integrator, Module, Role, SlotKind, SolveMethod, UpdateDef};
-use crate::span::Span;
 use crate::place;
 use crate::schedule::{Schedule, Strategy};
+use crate::span::Span;
 use crate::stencil::Program;
 use crate::sym::SymId;
 
@@ -74,7 +74,13 @@ pub fn kernels(module: &Module, k: usize, strategy: Strategy) -> Result<Kernels,
 /// `module` with field `solves[k].field` updated by `rates` (evaluated, not
 /// integrated) and every other field an input; `lets` replace the definitions
 /// of those `let` components.
-fn kernel_module(module: &Module, k: usize, what: &str, rates: &[SymId], lets: &[(u32, SymId)]) -> Module {
+fn kernel_module(
+    module: &Module,
+    k: usize,
+    what: &str,
+    rates: &[SymId],
+    lets: &[(u32, SymId)],
+) -> Module {
     let solve = &module.solves[k];
     let mut m = module.clone();
     let unknown = solve.field;

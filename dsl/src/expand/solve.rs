@@ -101,7 +101,13 @@ impl Expander<'_> {
             }
         }
         let n = field.slots.len();
-        let comp = |v: &Value, k: usize| if v.comps.len() == n { v.comps[k] } else { v.comps[0] };
+        let comp = |v: &Value, k: usize| {
+            if v.comps.len() == n {
+                v.comps[k]
+            } else {
+                v.comps[0]
+            }
+        };
         let residual: Vec<SymId> = (0..n)
             .map(|k| {
                 let (a, b) = (comp(&lhs, k), comp(&rhs, k));
@@ -211,7 +217,10 @@ impl Expander<'_> {
         integrator: Integrator,
     ) -> Option<Vec<SymId>> {
         let field = self.module.decl.fields[field_index].clone();
-        if field.role != Role::FirstOrder || integrator != Integrator::ForwardEuler || !constraints.is_empty() {
+        if field.role != Role::FirstOrder
+            || integrator != Integrator::ForwardEuler
+            || !constraints.is_empty()
+        {
             let why = if field.role != Role::FirstOrder {
                 "an implicit term needs a first-order field (`x' = ...`)"
             } else if integrator != Integrator::ForwardEuler {
@@ -249,7 +258,8 @@ impl Expander<'_> {
                     }
                 };
                 let marked = self.module.any_leaf(&[coef], |l| {
-                    matches!(l, SymLeaf::Arg(a) if *a >= IMPLICIT) || matches!(l, SymLeaf::Slot(s) if field.slots.contains(s))
+                    matches!(l, SymLeaf::Arg(a) if *a >= IMPLICIT)
+                        || matches!(l, SymLeaf::Slot(s) if field.slots.contains(s))
                 });
                 if marked {
                     let d = Diagnostic::new(

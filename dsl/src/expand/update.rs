@@ -205,8 +205,14 @@ impl Expander<'_> {
             });
         }
         if !implicit_terms.is_empty() {
-            let Some(explicit) = self.split_implicit(u, field_index, &mut rate.comps, &implicit_terms, &constraints, integrator)
-            else {
+            let Some(explicit) = self.split_implicit(
+                u,
+                field_index,
+                &mut rate.comps,
+                &implicit_terms,
+                &constraints,
+                integrator,
+            ) else {
                 return;
             };
             rate.comps = explicit;

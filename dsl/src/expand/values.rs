@@ -54,7 +54,9 @@ impl Expander<'_> {
                 ));
                 self.error(d);
             }
-            if matches!(f.role, Role::FirstOrder | Role::SecondOrder) && !updated.contains_key(&index) {
+            if matches!(f.role, Role::FirstOrder | Role::SecondOrder)
+                && !updated.contains_key(&index)
+            {
                 let primes = if f.role == Role::SecondOrder {
                     "''"
                 } else {

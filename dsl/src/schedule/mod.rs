@@ -449,7 +449,12 @@ fn cost(prog: &Program, root: StId) -> usize {
         .filter(|&id| {
             !matches!(
                 prog.arena.node(id),
-                Node::Leaf(_) | Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep
+                Node::Leaf(_)
+                    | Node::Num(_)
+                    | Node::Param(_)
+                    | Node::Spacing(_)
+                    | Node::Time
+                    | Node::TimeStep
             )
         })
         .count()

@@ -103,7 +103,12 @@ impl Boundaries {
     /// write: points the boundary determines, not free unknowns of a solve (a held
     /// boundary line, the ghost column of a mirror about the first cell centres).
     /// Row-major over the interior, `j * nx + i`.
-    pub fn determined<T: Real>(&self, k: usize, field: &crate::field::Field<T>, grid: &crate::grid::Grid) -> Vec<bool> {
+    pub fn determined<T: Real>(
+        &self,
+        k: usize,
+        field: &crate::field::Field<T>,
+        grid: &crate::grid::Grid,
+    ) -> Vec<bool> {
         let (nx, ny, h) = (grid.nx, grid.ny, field.halo());
         let stride = nx + 2 * h;
         let mut out = vec![false; nx * ny];

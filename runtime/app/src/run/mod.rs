@@ -121,7 +121,13 @@ pub fn run<T: Real>(
         if solves.any_at(false) {
             setup.boundaries.apply(&mut *setup.model);
             solves
-                .solve(&mut *setup.model, &setup.boundaries, 0.0, timeline.dt, false)
+                .solve(
+                    &mut *setup.model,
+                    &setup.boundaries,
+                    0.0,
+                    timeline.dt,
+                    false,
+                )
                 .map_err(|e| RunFailure::new(format!("{e}; nothing was run")))?;
         }
         observer.observe(&setup, 0, 0, &mut rec)?;

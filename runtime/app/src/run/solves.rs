@@ -93,7 +93,11 @@ impl<T: Real> Solves<T> {
         after: bool,
     ) -> Result<(), SolveError> {
         let started = Instant::now();
-        for eq in self.list.iter_mut().filter(|e| e.info().after_step == after) {
+        for eq in self
+            .list
+            .iter_mut()
+            .filter(|e| e.info().after_step == after)
+        {
             let report = eq.solve(model, boundaries, t, dt, &self.options)?;
             self.stats.solves += 1;
             self.stats.iterations += report.iterations as u64;

@@ -403,7 +403,11 @@ impl Scene {
             ));
         }
         if s.max_iterations == Some(0) {
-            errors.push(self.key("solve.max_iterations must be at least 1", "solve", "max_iterations"));
+            errors.push(self.key(
+                "solve.max_iterations must be at least 1",
+                "solve",
+                "max_iterations",
+            ));
         }
         if s.every == Some(0) {
             errors.push(self.key(

@@ -88,7 +88,9 @@ impl<T: Real> multigrid::Level for GridLevel<T> {
     }
 
     fn restrict(&self, fine: &[f64], coarse: &mut [f64]) {
-        let Some((cg, fixed)) = &self.coarse else { return };
+        let Some((cg, fixed)) = &self.coarse else {
+            return;
+        };
         let cg = *cg;
         let (wx, wy) = self.weights(&cg);
         let (n, nc) = (self.grid.nx * self.grid.ny, cg.nx * cg.ny);
@@ -116,7 +118,9 @@ impl<T: Real> multigrid::Level for GridLevel<T> {
     }
 
     fn prolong_add(&self, coarse: &[f64], fine: &mut [f64]) {
-        let Some((cg, fixed)) = &self.coarse else { return };
+        let Some((cg, fixed)) = &self.coarse else {
+            return;
+        };
         let cg = *cg;
         let (wx, wy) = self.weights(&cg);
         let (n, nc) = (self.grid.nx * self.grid.ny, cg.nx * cg.ny);
@@ -184,7 +188,10 @@ impl<T: Real> GridLevel<T> {
             candidates.push(m);
         }
         if self.slots.len() == 2 {
-            let (cx, cy) = (grid.nx as f64 * grid.dx / 2.0, grid.ny as f64 * grid.dy / 2.0);
+            let (cx, cy) = (
+                grid.nx as f64 * grid.dx / 2.0,
+                grid.ny as f64 * grid.dy / 2.0,
+            );
             let mut m = vec![0.0; len];
             for j in 0..grid.ny {
                 for i in 0..grid.nx {

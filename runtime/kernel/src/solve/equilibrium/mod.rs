@@ -34,7 +34,9 @@ use crate::grid::Grid;
 use crate::model::{Model, SolveInfo};
 use crate::real::Real;
 use level::{GridLevel, Shared};
-use state::{coarser_grid, copy_settings, copy_state, evaluate, read, restrict_coefficients, write};
+use state::{
+    coarser_grid, copy_settings, copy_state, evaluate, read, restrict_coefficients, write,
+};
 use std::fmt;
 use std::sync::{Arc, Mutex};
 
@@ -168,7 +170,11 @@ impl fmt::Display for SolveError {
                 "the operator's diagonal is {value} at {slot} ({i}, {j}): nothing restores the field there \
                  (a side that holds it, or a stiffness where the material is broken, would)"
             ),
-            Trouble::Coarse { level, unknown, value } => write!(
+            Trouble::Coarse {
+                level,
+                unknown,
+                value,
+            } => write!(
                 f,
                 "the multigrid level {level} has {value} on its diagonal at unknown {unknown}: \
                  the coarsened coefficients leave it unrestored (jacobi preconditioning does not coarsen)"
@@ -237,14 +243,16 @@ impl<T: Real> Equilibrium<T> {
         };
         let grid = *model.grid();
         let slots = self.info.slots;
-        let names: Vec<&'static str> =
-            slots.iter().map(|&s| model.info().slots[s].name).collect();
+        let names: Vec<&'static str> = slots.iter().map(|&s| model.info().slots[s].name).collect();
         let n = grid.nx * grid.ny;
         let point = |k: usize| (names[k / n], (k % n) % grid.nx, (k % n) / grid.nx);
 
         copy_state(&*model, &mut *self.residual);
         copy_state(&*model, &mut *self.diagonal);
-        copy_state(&*model, &mut **self.operator.lock().unwrap_or_else(|e| e.into_inner()));
+        copy_state(
+            &*model,
+            &mut **self.operator.lock().unwrap_or_else(|e| e.into_inner()),
+        );
         let mut r0 = evaluate(&mut *self.residual, slots, t, dt);
         if let Some(k) = r0.iter().position(|v| !v.is_finite()) {
             let (slot, i, j) = point(k);
@@ -261,7 +269,12 @@ impl<T: Real> Equilibrium<T> {
         )
         .map_err(|k| {
             let (slot, i, j) = point(k.0);
-            fail(Trouble::Diagonal { slot, i, j, value: k.1 })
+            fail(Trouble::Diagonal {
+                slot,
+                i,
+                j,
+                value: k.1,
+            })
         })?;
         let (sign, determined) = (fine.sign, fine.determined.clone());
         for k in 0..r0.len() {
@@ -299,14 +312,18 @@ impl<T: Real> Equilibrium<T> {
         let pre: Box<dyn Preconditioner> = match options.preconditioner {
             Preconditioning::Identity => Box::new(precondition::Identity),
             // The level's diagonal is positive and finite (checked as it was made).
-            Preconditioning::Jacobi => Box::new(
-                precondition::Jacobi::new(&fine).expect("a diagonal checked nonzero"),
-            ),
+            Preconditioning::Jacobi => {
+                Box::new(precondition::Jacobi::new(&fine).expect("a diagonal checked nonzero"))
+            }
             Preconditioning::Multigrid => {
                 let finest = self
                     .hierarchy(&fine, boundaries, &homogeneous, (t, dt))
                     .map_err(|(l, k, value)| {
-                        fail(Trouble::Coarse { level: l, unknown: k, value })
+                        fail(Trouble::Coarse {
+                            level: l,
+                            unknown: k,
+                            value,
+                        })
                     })?;
                 Box::new(
                     Multigrid::new(Box::new(finest), Cycle::default())
@@ -320,11 +337,12 @@ impl<T: Real> Equilibrium<T> {
         } else {
             1.0
         };
-        let solved = super::solve(method, &fine, &*pre, &b, &mut x, &settings).map_err(|mut e| {
-            e.residuals.iter_mut().for_each(|r| *r *= scale);
-            e.tolerance = options.settings.tolerance;
-            fail(Trouble::NotConverged(e))
-        })?;
+        let solved =
+            super::solve(method, &fine, &*pre, &b, &mut x, &settings).map_err(|mut e| {
+                e.residuals.iter_mut().for_each(|r| *r *= scale);
+                e.tolerance = options.settings.tolerance;
+                fail(Trouble::NotConverged(e))
+            })?;
         project(&modes, &mut x);
         let u: Vec<f64> = u0
             .iter()

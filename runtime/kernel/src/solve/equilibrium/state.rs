@@ -66,7 +66,12 @@ pub(super) fn restrict_coefficients<T: Real>(
 }
 
 /// The step of a kernel model, and its result over `slots`' interiors.
-pub(super) fn evaluate<T: Real>(m: &mut dyn Model<T>, slots: &[usize], t: f64, dt: f64) -> Vec<f64> {
+pub(super) fn evaluate<T: Real>(
+    m: &mut dyn Model<T>,
+    slots: &[usize],
+    t: f64,
+    dt: f64,
+) -> Vec<f64> {
     m.step(t, dt);
     read(m, slots)
 }

@@ -48,10 +48,8 @@ impl<T: Real> Solves<T> {
                     tolerance: spec.tolerance.unwrap_or(default_tolerance),
                     max_iterations: spec.max_iterations.unwrap_or(10_000),
                 },
-                method: spec.method.as_deref().map(|m| match m {
-                    "bicgstab" => Method::BiCgStab,
-                    _ => Method::ConjugateGradients,
-                }),
+                // The scene check refused any other name.
+                method: spec.method.as_deref().and_then(Method::named),
                 preconditioner: match spec.preconditioner.as_deref() {
                     Some("none") => Preconditioning::Identity,
                     Some("multigrid") => Preconditioning::Multigrid,
@@ -83,7 +81,7 @@ impl<T: Real> Solves<T> {
     /// The solves before a step (`after` false: every field at equilibrium, at the
     /// step's time `t`) or after it (`after` true: the implicit parts of the
     /// updates, at the new time `t`, with the step's `dt`), in the model file's
-    /// order, halos filled by `boundaries` before and after.
+    /// order, halos filled by `boundaries` before (each solve leaves them filled).
     pub fn solve(
         &mut self,
         model: &mut dyn Model<T>,
@@ -103,7 +101,6 @@ impl<T: Real> Solves<T> {
             self.stats.iterations += report.iterations as u64;
             self.stats.max_iterations = self.stats.max_iterations.max(report.iterations);
             self.stats.worst_residual = self.stats.worst_residual.max(report.equilibrium);
-            boundaries.apply(model);
         }
         self.stats.seconds += started.elapsed().as_secs_f64();
         Ok(())

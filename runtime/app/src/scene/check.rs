@@ -417,8 +417,7 @@ impl Scene {
             ));
         }
         if let Some(m) = &s.method
-            && m != "cg"
-            && m != "bicgstab"
+            && stagger_runtime::solve::Method::named(m).is_none()
         {
             errors.push(self.key(
                 &format!("solve.method is `cg` (conjugate gradients) or `bicgstab`, not `{m}`"),

@@ -148,6 +148,18 @@ pub enum Method {
     BiCgStab,
 }
 
+impl Method {
+    /// The method a model file's `by` clause or a scene's `solve.method` names:
+    /// `cg` or `bicgstab`.
+    pub fn named(name: &str) -> Option<Method> {
+        match name {
+            "cg" => Some(Method::ConjugateGradients),
+            "bicgstab" => Some(Method::BiCgStab),
+            _ => None,
+        }
+    }
+}
+
 /// Solves `A x = b` by `method` with preconditioner `m`, from the guess in `x`
 /// (a warm start: the last solution), which it overwrites.
 pub fn solve(

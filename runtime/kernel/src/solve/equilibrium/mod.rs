@@ -199,6 +199,10 @@ pub struct Equilibrium<T: Real> {
     switches: Vec<bool>,
     /// The kernels on the coarser grids of a multigrid hierarchy, built on first use.
     coarse: Vec<(Grid, Shared<T>, Box<dyn Model<T>>)>,
+    /// The boundary rules with nothing held, that the operator's argument takes;
+    /// kept from solve to solve (with the plans they work out) while the rules are
+    /// the same.
+    homogeneous: Option<Arc<Boundaries>>,
 }
 
 impl<T: Real> Equilibrium<T> {
@@ -214,6 +218,7 @@ impl<T: Real> Equilibrium<T> {
             rebuild: kernels.rebuild,
             switches: model.switches().to_vec(),
             coarse: Vec::new(),
+            homogeneous: None,
         })
     }
 
@@ -223,7 +228,8 @@ impl<T: Real> Equilibrium<T> {
     }
 
     /// Solves for the field at time `t` in `model`'s current state (halos filled by
-    /// `boundaries`, as for a step) and writes it into the state's interior; on an
+    /// `boundaries`, as for a step) and writes it into the state, its halos filled
+    /// again by `boundaries`; on an
     /// error the state is left as it was. `dt` is the step's, which the kernels of
     /// an implicit update read (an equilibrium's do not).
     pub fn solve(
@@ -258,7 +264,14 @@ impl<T: Real> Equilibrium<T> {
             let (slot, i, j) = point(k);
             return Err(fail(Trouble::NotFinite { slot, i, j }));
         }
-        let homogeneous = Arc::new(Boundaries::new(boundaries.rules.clone()));
+        let homogeneous = match &self.homogeneous {
+            Some(h) if h.rules == boundaries.rules => h.clone(),
+            _ => {
+                let h = Arc::new(Boundaries::new(boundaries.rules.clone()));
+                self.homogeneous = Some(h.clone());
+                h
+            }
+        };
         let fine = level(
             self.operator.clone(),
             &mut *self.diagonal,
@@ -296,10 +309,11 @@ impl<T: Real> Equilibrium<T> {
         project(&modes, &mut b);
         let norm_b = vector::norm(&b);
         let mut x = vec![0.0; u0.len()];
-        let method = options.method.unwrap_or(match self.info.method {
-            "bicgstab" => Method::BiCgStab,
-            _ => Method::ConjugateGradients,
-        });
+        // The compiler writes only names it knows.
+        let method = options
+            .method
+            .or_else(|| Method::named(self.info.method))
+            .unwrap_or(Method::ConjugateGradients);
         let settings = Settings {
             // The methods measure against |b|; the tolerance is against the forces.
             tolerance: if norm_b > 0.0 {

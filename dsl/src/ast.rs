@@ -217,20 +217,21 @@ pub struct UpdateDecl {
 }
 
 /// `solve LHS = RHS for FIELD` with its clauses (`by`, `traction`): the field is
-/// whatever makes `LHS - RHS` zero.
+/// whatever makes `LHS - RHS` zero. `minimize E over FIELD` is one too, with the
+/// energy `E` for `LHS` and no `RHS`: the field makes `E`'s first variation zero.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolveDecl {
     /// The field solved for.
     pub target: Ident,
     /// The left-hand side of the equation.
     pub lhs: Expr,
-    /// The right-hand side.
-    pub rhs: Expr,
+    /// The right-hand side; `None` for `minimize`, whose `lhs` is the energy.
+    pub rhs: Option<Expr>,
     /// The Krylov method named by `by` (`cg`, `bicgstab`), if any.
     pub method: Option<Ident>,
     /// `traction sigma`: the stress, zero beyond free sides.
     pub traction: Option<Ident>,
-    /// The equation, `LHS = RHS for FIELD`.
+    /// The equation, `LHS = RHS for FIELD` (`E over FIELD`).
     pub equation_span: Span,
     /// The whole statement, clauses included.
     pub span: Span,
@@ -342,7 +343,7 @@ impl Item {
                 }
                 v
             }
-            Item::Solve(s) => vec![&s.lhs, &s.rhs],
+            Item::Solve(s) => std::iter::once(&s.lhs).chain(&s.rhs).collect(),
             Item::Grid { .. } | Item::Switch { .. } | Item::Field(_) | Item::Input(_) => Vec::new(),
         }
     }

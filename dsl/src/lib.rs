@@ -17,6 +17,7 @@ pub mod module;
 pub mod parse;
 pub mod span;
 pub mod sym;
+pub mod variation;
 
 use diagnostic::Diagnostics;
 use span::SourceFile;

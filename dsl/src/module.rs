@@ -102,6 +102,9 @@ pub struct LetDef {
     pub location_span: Option<Span>,
     /// Declared with `energy`: a scalar the runtime can evaluate and report.
     pub is_energy: bool,
+    /// Made by the first variation of a minimised energy (see
+    /// [`crate::variation`]): placed where a kernel reads it, not a derived output.
+    pub is_flux: bool,
     /// The value's name at its declaration.
     pub span: Span,
     /// Its components (indices into `Module::let_comps`), in storage order.
@@ -190,6 +193,9 @@ pub struct UpdateDef {
     pub constraints: Vec<Constraint>,
     /// The `let` named by `traction`: the field's stress, zero beyond free sides.
     pub traction: Option<usize>,
+    /// The fluxes of a minimised energy, zero beyond free sides (in the kernels
+    /// of a `minimize`, see [`SolveDef::fluxes`]).
+    pub fluxes: Vec<usize>,
     /// The whole `update` statement.
     pub span: Span,
 }
@@ -231,6 +237,9 @@ pub struct SolveDef {
     pub linear_lets: Vec<(u32, SymId)>,
     /// The `let` named by `traction`: the field's stress, zero beyond free sides.
     pub traction: Option<usize>,
+    /// The fluxes of a minimised energy (`let`s the first variation made, see
+    /// [`crate::variation`]): zero beyond free sides, as a stress is.
+    pub fluxes: Vec<usize>,
     /// The whole `solve` statement (for an implicit update, the update).
     pub span: Span,
     /// The backward-Euler part of an update (`implicit(...)` terms), solved for
@@ -314,14 +323,18 @@ impl Module {
     /// Each field with a stress (a `traction` clause on its update or its solve),
     /// with the `let` that is the stress, in statement order.
     pub fn tractions(&self) -> Vec<(usize, usize)> {
-        let updates = self
-            .updates
-            .iter()
-            .filter_map(|u| Some((u.field, u.traction?)));
-        let solves = self
-            .solves
-            .iter()
-            .filter_map(|s| Some((s.field, s.traction?)));
+        let updates = self.updates.iter().flat_map(|u| {
+            let named = u.traction.map(|t| (u.field, t));
+            named
+                .into_iter()
+                .chain(u.fluxes.iter().map(|&f| (u.field, f)))
+        });
+        let solves = self.solves.iter().flat_map(|s| {
+            let named = s.traction.map(|t| (s.field, t));
+            named
+                .into_iter()
+                .chain(s.fluxes.iter().map(|&f| (s.field, f)))
+        });
         updates.chain(solves).collect()
     }
 

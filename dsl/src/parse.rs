@@ -82,11 +82,12 @@ fn check_line_products(file: &Pair<Rule>, text: &str) -> Result<(), Diagnostic> 
 /// (each names one thing), or a second constraint of one kind under the same
 /// guard (`clamp [1, 0]` then `clamp [0, 2]`), of which only one could be meant.
 fn check_repeated_clauses(file: &Pair<Rule>) -> Result<(), Diagnostic> {
-    for update in file
-        .clone()
-        .into_inner()
-        .filter(|p| matches!(p.as_rule(), Rule::update_decl | Rule::solve_decl))
-    {
+    for update in file.clone().into_inner().filter(|p| {
+        matches!(
+            p.as_rule(),
+            Rule::update_decl | Rule::solve_decl | Rule::minimize_decl
+        )
+    }) {
         let mut seen: Vec<(Rule, String, Span)> = Vec::new();
         for c in update.into_inner() {
             let rule = c.as_rule();
@@ -269,7 +270,7 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
 }
 
 /// The reserved words of `grammar.pest` (its `keyword` rule).
-const KEYWORDS: [&str; 28] = [
+const KEYWORDS: [&str; 30] = [
     "model",
     "grid",
     "spacing",
@@ -298,6 +299,8 @@ const KEYWORDS: [&str; 28] = [
     "solve",
     "for",
     "equilibrium",
+    "minimize",
+    "over",
 ];
 
 /// The help for a line that begins with a name where a statement was expected:
@@ -486,10 +489,12 @@ fn rule_name(rule: Rule) -> &'static str {
         | Rule::energy_decl
         | Rule::fn_decl
         | Rule::update_decl
-        | Rule::solve_decl => {
-            "a statement (grid, param, const, switch, field, input, let, energy, fn, update, solve)"
+        | Rule::solve_decl
+        | Rule::minimize_decl => {
+            "a statement (grid, param, const, switch, field, input, let, energy, fn, update, solve, minimize)"
         }
         Rule::kw_for => "`for FIELD`",
+        Rule::kw_over => "`over FIELD`",
         Rule::equilibrium => "`equilibrium`",
         Rule::by_clause
         | Rule::clamp_clause
@@ -604,6 +609,8 @@ fn is_keyword(rule: Rule) -> bool {
             | kw_solve
             | kw_for
             | kw_equilibrium
+            | kw_minimize
+            | kw_over
     )
 }
 
@@ -753,9 +760,9 @@ fn item(pair: Pair<Rule>) -> Item {
             }
             Item::Update(decl)
         }
-        Rule::solve_decl => {
+        Rule::solve_decl | Rule::minimize_decl => {
             let lhs = expr(parts.next().unwrap());
-            let rhs = expr(parts.next().unwrap());
+            let rhs = (rule == Rule::solve_decl).then(|| expr(parts.next().unwrap()));
             let target = ident(parts.next().unwrap());
             let mut decl = SolveDecl {
                 equation_span: lhs.span.join(target.span),

@@ -84,6 +84,9 @@ impl<'m> Placer<'m> {
     fn run(&mut self) {
         // Every located `let` is available as a derived output, used or not.
         for (c, comp) in self.m.let_comps.iter().enumerate() {
+            if self.m.lets[comp.let_index].is_flux {
+                continue;
+            }
             let leaf = comp.leaf;
             match self.infer(leaf) {
                 Ok(Natural::At(loc)) => {

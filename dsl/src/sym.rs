@@ -85,6 +85,9 @@ pub enum Var {
     Let(u32),
     /// A parameter of the function being differentiated, by position.
     Arg(u32),
+    /// A spatial operator node (`ddx(u.x)`) taken as a variable of its own, for
+    /// a [`Differentiator::through_differences`] one (the first variation).
+    Node(SymId),
 }
 
 impl Var {
@@ -103,6 +106,9 @@ pub struct Differentiator<'a> {
     /// Definitions of the `let` components, for the chain rule through them.
     pub let_values: &'a [SymId],
     depends_memo: HashMap<(SymId, Var), bool>,
+    /// Spatial operators are opaque: each is a variable of its own
+    /// ([`Var::Node`]), constant for every other variable.
+    opaque: bool,
 }
 
 impl<'a> Differentiator<'a> {
@@ -113,6 +119,18 @@ impl<'a> Differentiator<'a> {
             arena,
             let_values,
             depends_memo: HashMap::new(),
+            opaque: false,
+        }
+    }
+
+    /// A differentiator that takes each spatial operator node (`ddx(u.x)`) as a
+    /// variable of its own: the derivative by a slot is then the pointwise one,
+    /// with the differences of the slot held fixed, and [`Var::Node`] names a
+    /// difference to differentiate by (see [`crate::variation`]).
+    pub fn through_differences(arena: &'a mut SymArena, let_values: &'a [SymId]) -> Self {
+        Differentiator {
+            opaque: true,
+            ..Differentiator::new(arena, let_values)
         }
     }
 
@@ -122,6 +140,8 @@ impl<'a> Differentiator<'a> {
             return d;
         }
         let d = match self.arena.node(id).clone() {
+            _ if var == Var::Node(id) => true,
+            Node::Leaf(SymLeaf::Spatial(..)) if self.opaque => false,
             Node::Leaf(SymLeaf::Let(c)) => {
                 var.is(&SymLeaf::Let(c)) || self.depends(self.let_values[c as usize], var)
             }
@@ -167,6 +187,9 @@ impl<'a> Differentiator<'a> {
         var: Var,
         memo: &mut HashMap<SymId, SymId>,
     ) -> Result<SymId, Diagnostic> {
+        if var == Var::Node(id) {
+            return Ok(self.arena.num(1.0));
+        }
         Ok(match self.arena.node(id).clone() {
             Node::Num(_) | Node::Param(_) | Node::Spacing(_) | Node::Time | Node::TimeStep => {
                 self.arena.num(0.0)

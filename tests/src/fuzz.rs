@@ -142,6 +142,8 @@ const TOKENS: &[&str] = &[
     "solve",
     "for",
     "equilibrium",
+    "minimize",
+    "over",
     "scalar",
     "vector",
     "sym_tensor",

@@ -11,7 +11,7 @@ use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning,
 use stagger_runtime::solve::{Failure, Settings};
 use stagger_runtime::{FreeSides, Grid, Model};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
-use stagger_tests::{elastic_plate, fracture_static, poisson};
+use stagger_tests::{elastic_plate, elastic_plate_energy, fracture_static, poisson};
 use std::f64::consts::PI;
 
 /// Rules for every slot: `u` by `u_rule`, the inputs copied outward.
@@ -136,12 +136,41 @@ fn manufactured(lambda: f64, mu: f64, x: f64, y: f64) -> ([f64; 2], [f64; 2]) {
 /// an `n` by `n` grid of the unit square, every side held at the exact values,
 /// and the iterations the solve took.
 fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
+    manufactured_solve(n, options, &plate).0
+}
+
+/// The plate of `elastic_plate.pf` (`solve div(sigma) + b = 0 for u`).
+fn plate(grid: Grid) -> Box<dyn Model<f64>> {
+    Box::new(elastic_plate::ElasticPlate::<f64>::new(grid))
+}
+
+/// The plate of `elastic_plate_energy.pf` (`minimize W - dot(b, u) over u`).
+fn plate_energy(grid: Grid) -> Box<dyn Model<f64>> {
+    Box::new(elastic_plate_energy::ElasticPlateEnergy::<f64>::new(grid))
+}
+
+/// Sets the parameter `name` of `m`.
+fn set(m: &mut dyn Model<f64>, name: &str, value: f64) {
+    let k = m
+        .info()
+        .param_index(name)
+        .expect("a parameter of the model");
+    m.set_param(k, value);
+}
+
+/// [`manufactured_error`] of the plate `make` builds, with the solved
+/// displacement's two components.
+fn manufactured_solve(
+    n: usize,
+    options: &Options,
+    make: &dyn Fn(Grid) -> Box<dyn Model<f64>>,
+) -> ((f64, usize), Vec<stagger_runtime::Field<f64>>) {
     let (lambda, mu) = (1.5, 0.8);
     let h = 1.0 / n as f64;
     let grid = Grid::new(n, n, h, h);
-    let mut m = elastic_plate::ElasticPlate::<f64>::new(grid);
-    m.params.lambda = lambda;
-    m.params.mu = mu;
+    let mut m = make(grid);
+    set(&mut *m, "lambda", lambda);
+    set(&mut *m, "mu", mu);
     for (slot, comp, of_u) in [
         ("u.x", 0, true),
         ("u.y", 1, true),
@@ -153,17 +182,17 @@ fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
             if of_u { u[comp] } else { b[comp] }
         });
     }
-    let mut bcs = Boundaries::new(rules(&m, Rule::Hold));
-    bcs.capture(&m);
+    let mut bcs = Boundaries::new(rules(&*m, Rule::Hold));
+    bcs.capture(&*m);
     // Start from zero inside; the held sides keep the exact values.
     let exact: Vec<_> = ["u.x", "u.y"].map(|s| m.field(s).unwrap().clone()).into();
     for s in ["u.x", "u.y"] {
         m.field_mut(s).unwrap().interior_mut().fill(0.0);
     }
-    bcs.apply(&mut m);
-    let mut eq = Equilibrium::new(&m, 0).unwrap();
+    bcs.apply(&mut *m);
+    let mut eq = Equilibrium::new(&*m, 0).unwrap();
     let report = eq
-        .solve(&mut m, &bcs, 0.0, 0.0, options)
+        .solve(&mut *m, &bcs, 0.0, 0.0, options)
         .unwrap_or_else(|e| panic!("n = {n}: {e}"));
     assert_eq!(report.modes, 0, "held sides leave no rigid-body mode");
     assert!(
@@ -176,7 +205,8 @@ fn manufactured_error(n: usize, options: &Options) -> (f64, usize) {
         .zip(&exact)
         .map(|(s, e)| max_diff(m.field(s).unwrap(), e))
         .fold(0.0, f64::max);
-    (error, report.iterations)
+    let solved = ["u.x", "u.y"].map(|s| m.field(s).unwrap().clone()).into();
+    ((error, report.iterations), solved)
 }
 
 #[test]
@@ -198,6 +228,36 @@ fn manufactured_plate_converges_at_second_order() {
             order > 1.9,
             "order {order:.2} between successive grids: {errors:?}"
         );
+    }
+}
+
+/// The plate written as the minimum of its energy (`minimize W - dot(b, u) over
+/// u`): the compiler's first variation is the balance `div(sigma) + b = 0` with
+/// the opposite sign, so on held sides it solves to the same displacement, and
+/// its kernels are the interpreter's bit for bit.
+#[test]
+fn the_minimum_of_the_plate_energy_is_its_equilibrium() {
+    let grid = Grid::new(17, 13, 0.1, 0.12);
+    let mut m = elastic_plate_energy::ElasticPlateEnergy::<f64>::new(grid);
+    m.params.lambda = 1.7;
+    m.params.mu = 0.6;
+    assert_kernels_bitwise(&m, elastic_plate_energy::SOURCE, &|_| (-1.0, 1.0));
+    for n in [16, 32] {
+        let ((e_balance, _), balance) = manufactured_solve(n, &options(1e-12), &plate);
+        let ((e_energy, iterations), energy) =
+            manufactured_solve(n, &options(1e-12), &plate_energy);
+        let gap = balance
+            .iter()
+            .zip(&energy)
+            .map(|(a, b)| max_diff(a, b))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "n = {n}: energy form {iterations} iterations, error {e_energy:.3e} (balance {e_balance:.3e}), largest difference {gap:.1e}"
+        );
+        // Both stop at 1e-12 of the forces; the operator's condition number
+        // (about 1e3 at n = 32) takes that to below 1e-9 of the displacement (O(1)).
+        assert!(gap <= 1e-9, "n = {n}: the two forms differ by {gap:e}");
+        assert!((e_energy / e_balance - 1.0).abs() <= 1e-6);
     }
 }
 
@@ -308,27 +368,38 @@ fn multigrid_solves_the_plate_to_the_same_solution() {
 /// A plate free on every side, heated uniformly (a thermal trace strain `theta`
 /// in every cell), expands freely: `eps.xx = eps.yy = theta/2`, no shear, no
 /// stress, reached in one solve from rest.
+/// Both forms of the plate: the balance with `traction sigma`, and the minimum
+/// of the energy, whose free sides come from the energy summed over the plate.
 #[test]
 fn uniformly_heated_free_plate_expands_without_stress_in_one_solve() {
+    for (form, make) in [
+        ("balance", &plate as &dyn Fn(Grid) -> Box<dyn Model<f64>>),
+        ("energy", &plate_energy),
+    ] {
+        heated_free_plate(form, make);
+    }
+}
+
+fn heated_free_plate(form: &str, make: &dyn Fn(Grid) -> Box<dyn Model<f64>>) {
     let (nx, ny) = (40, 30);
     let grid = Grid::new(nx, ny, 0.025, 0.025);
-    let mut m = elastic_plate::ElasticPlate::<f64>::new(grid);
-    m.params.lambda = 2.0;
-    m.params.mu = 1.0;
+    let mut m = make(grid);
+    set(&mut *m, "lambda", 2.0);
+    set(&mut *m, "mu", 1.0);
     let theta = 0.01;
     m.field_mut("theta").unwrap().array_mut().fill(theta);
     m.set_free_sides(0, FreeSides([true; 4]));
-    let mut bcs = Boundaries::new(rules(&m, Rule::Free));
-    bcs.capture(&m);
-    bcs.apply(&mut m);
-    let mut eq = Equilibrium::new(&m, 0).unwrap();
-    let report = eq.solve(&mut m, &bcs, 0.0, 0.0, &options(1e-12)).unwrap();
+    let mut bcs = Boundaries::new(rules(&*m, Rule::Free));
+    bcs.capture(&*m);
+    bcs.apply(&mut *m);
+    let mut eq = Equilibrium::new(&*m, 0).unwrap();
+    let report = eq.solve(&mut *m, &bcs, 0.0, 0.0, &options(1e-12)).unwrap();
     eprintln!(
-        "heated free plate: {} iterations, {} rigid-body modes removed, equilibrium residual {:.2e}",
+        "heated free plate ({form}): {} iterations, {} rigid-body modes removed, equilibrium residual {:.2e}",
         report.iterations, report.modes, report.equilibrium
     );
     assert_eq!(report.modes, 3, "two translations and the rotation");
-    bcs.apply(&mut m);
+    bcs.apply(&mut *m);
     let derived = |name: &str| {
         let k = m
             .info()
@@ -359,12 +430,12 @@ fn uniformly_heated_free_plate_expands_without_stress_in_one_solve() {
     // 40 x 30 cells (about 1e3) takes that to about 1e-9 of the strain.
     assert!(
         worst_strain <= 1e-8 * theta,
-        "strain off theta/2 by {worst_strain:e}"
+        "{form}: strain off theta/2 by {worst_strain:e}"
     );
     let k_theta = (2.0 + 1.0) * theta;
     assert!(
         worst_stress <= 1e-8 * k_theta,
-        "stress {worst_stress:e} in a free expansion"
+        "{form}: stress {worst_stress:e} in a free expansion"
     );
 }
 

@@ -116,6 +116,7 @@ fn kernel_module(
         rates: rates.to_vec(),
         constraints: Vec::new(),
         traction: solve.traction,
+        fluxes: solve.fluxes.clone(),
         span: solve.span,
     }];
     m.solves.clear();

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::linear::LinearPart;
+use crate::variation::Variation;
 
 impl Expander<'_> {
     pub(super) fn solve(&mut self, s: &ast::SolveDecl, solved: &mut HashMap<usize, Span>) {
@@ -78,44 +79,16 @@ impl Expander<'_> {
                 return;
             }
         };
-        let (Ok(lhs), Ok(rhs)) = (self.expand(&s.lhs), self.expand(&s.rhs)) else {
-            return;
+        let (residual, fluxes) = match &s.rhs {
+            Some(rhs) => match self.balance(s, rhs, &field) {
+                Some(r) => (r, Vec::new()),
+                None => return,
+            },
+            None => match self.first_variation(s, &field) {
+                Some(r) => r,
+                None => return,
+            },
         };
-        for (side, v) in [(&s.lhs, &lhs), (&s.rhs, &rhs)] {
-            // `= 0` is a zero of any rank.
-            let zero = v.rank == Rank::Scalar && self.module.arena.is_num(v.comps[0], 0.0);
-            if v.rank != field.rank && !zero {
-                let d = Diagnostic::new(
-                    ErrorKind::Rank,
-                    side.span,
-                    format!(
-                        "`{}` is a {} but this side of its equation is a {}",
-                        field.name,
-                        field.rank.keyword(),
-                        v.rank.keyword()
-                    ),
-                )
-                .label(format!("this is a {}", v.rank.keyword()));
-                self.error(d);
-                return;
-            }
-        }
-        let n = field.slots.len();
-        let comp = |v: &Value, k: usize| {
-            if v.comps.len() == n {
-                v.comps[k]
-            } else {
-                v.comps[0]
-            }
-        };
-        let residual: Vec<SymId> = (0..n)
-            .map(|k| {
-                let (a, b) = (comp(&lhs, k), comp(&rhs, k));
-                self.module
-                    .arena
-                    .with_span(s.equation_span, |ar| ar.sub(a, b))
-            })
-            .collect();
         let let_values = self.module.let_values();
         let mut lp = LinearPart::new(
             &mut self.module.arena,
@@ -135,22 +108,41 @@ impl Expander<'_> {
             }
         }
         let linear_lets = std::mem::take(&mut lp.lets);
+        let minimum = s.rhs.is_none();
         if let Some(e) = failed {
-            let d = Diagnostic::new(
-                ErrorKind::Invalid,
-                e.span,
-                format!(
-                    "the equation for `{}` is not linear in it: this is {}",
-                    field.name, e.what
-                ),
-            )
-            .label("not linear")
-            .note(s.equation_span, "the equation")
-            .help("the solver takes a residual linear in the field (an elastic equilibrium, an implicit diffusion); move what is nonlinear into the terms it does not read");
+            let d = if minimum {
+                Diagnostic::new(
+                    ErrorKind::Invalid,
+                    e.span,
+                    format!(
+                        "the energy is not quadratic in `{}`, so its minimum is not a linear equation: its variation has {}",
+                        field.name, e.what
+                    ),
+                )
+                .label("not quadratic")
+                .note(s.equation_span, "the energy minimised")
+                .help("the solver takes an energy quadratic in the field (an elastic energy at a given damage, a gradient energy); hold what is nonlinear in terms of other fields")
+            } else {
+                Diagnostic::new(
+                    ErrorKind::Invalid,
+                    e.span,
+                    format!(
+                        "the equation for `{}` is not linear in it: this is {}",
+                        field.name, e.what
+                    ),
+                )
+                .label("not linear")
+                .note(s.equation_span, "the equation")
+                .help("the solver takes a residual linear in the field (an elastic equilibrium, an implicit diffusion); move what is nonlinear into the terms it does not read")
+            };
             self.error(d);
             return;
         }
         let none = linear.iter().all(|&l| self.module.arena.is_num(l, 0.0));
+        let (n, what) = (
+            field.slots.len(),
+            if minimum { "energy" } else { "equation" },
+        );
         for (k, &l) in linear.iter().enumerate() {
             if self.module.arena.is_num(l, 0.0) {
                 let slot = &self.module.decl.slots[field.slots[k] as usize].name;
@@ -159,21 +151,28 @@ impl Expander<'_> {
                     s.equation_span,
                     if n == 1 || none {
                         format!(
-                            "the equation does not involve `{}`: nothing determines it",
+                            "the {what} does not involve `{}`: nothing determines it",
                             field.name
                         )
                     } else {
                         format!(
-                            "component `{slot}` of the equation does not involve `{}`: nothing determines it",
+                            "component `{slot}` of the {what} does not involve `{}`: nothing determines it",
                             field.name
                         )
                     },
                 )
                 .label("nothing here restores the field")
-                .help(format!(
-                    "the equation must read `{}`, e.g. `solve div(sigma) = 0 for {}` with `sigma` a stress of its strain",
-                    field.name, field.name
-                ));
+                .help(if minimum {
+                    format!(
+                        "the energy must read `{}` and be bounded below in it, e.g. `minimize psi over {}` with `psi` an elastic energy of its strain",
+                        field.name, field.name
+                    )
+                } else {
+                    format!(
+                        "the equation must read `{}`, e.g. `solve div(sigma) = 0 for {}` with `sigma` a stress of its strain",
+                        field.name, field.name
+                    )
+                });
                 self.error(d);
                 return;
             }
@@ -198,9 +197,110 @@ impl Expander<'_> {
             linear,
             linear_lets,
             traction,
+            fluxes,
             span: s.span,
             implicit: false,
         });
+    }
+
+    /// The residual `LHS - RHS` of `solve LHS = RHS for FIELD`, one per component.
+    fn balance(
+        &mut self,
+        s: &ast::SolveDecl,
+        rhs_expr: &Expr,
+        field: &FieldDef,
+    ) -> Option<Vec<SymId>> {
+        let (Ok(lhs), Ok(rhs)) = (self.expand(&s.lhs), self.expand(rhs_expr)) else {
+            return None;
+        };
+        for (side, v) in [(&s.lhs, &lhs), (rhs_expr, &rhs)] {
+            // `= 0` is a zero of any rank.
+            let zero = v.rank == Rank::Scalar && self.module.arena.is_num(v.comps[0], 0.0);
+            if v.rank != field.rank && !zero {
+                let d = Diagnostic::new(
+                    ErrorKind::Rank,
+                    side.span,
+                    format!(
+                        "`{}` is a {} but this side of its equation is a {}",
+                        field.name,
+                        field.rank.keyword(),
+                        v.rank.keyword()
+                    ),
+                )
+                .label(format!("this is a {}", v.rank.keyword()));
+                self.error(d);
+                return None;
+            }
+        }
+        let n = field.slots.len();
+        let comp = |v: &Value, k: usize| {
+            if v.comps.len() == n {
+                v.comps[k]
+            } else {
+                v.comps[0]
+            }
+        };
+        let residual = (0..n)
+            .map(|k| {
+                let (a, b) = (comp(&lhs, k), comp(&rhs, k));
+                self.module
+                    .arena
+                    .with_span(s.equation_span, |ar| ar.sub(a, b))
+            })
+            .collect();
+        Some(residual)
+    }
+
+    /// The residual of `minimize E over FIELD`: the first variation of the
+    /// summed energy by each component, with the fluxes it makes (`let`s zero
+    /// beyond the field's free sides).
+    fn first_variation(
+        &mut self,
+        s: &ast::SolveDecl,
+        field: &FieldDef,
+    ) -> Option<(Vec<SymId>, Vec<usize>)> {
+        if let Some(t) = &s.traction {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                t.span,
+                "a minimised energy takes no `traction` clause",
+            )
+            .label("not needed")
+            .help("the energy is summed over the plate, so beyond a free side its fluxes are zero already");
+            self.error(d);
+            return None;
+        }
+        let energy = self.expand(&s.lhs).ok()?;
+        if energy.rank != Rank::Scalar {
+            let d = Diagnostic::new(
+                ErrorKind::Rank,
+                s.lhs.span,
+                format!(
+                    "an energy to minimise is a scalar, but this is a {}",
+                    energy.rank.keyword()
+                ),
+            )
+            .label(format!("this is a {}", energy.rank.keyword()));
+            self.error(d);
+            return None;
+        }
+        let name = match &s.lhs.kind {
+            ExprKind::Name(n) => n.name.clone(),
+            _ => "E".to_string(),
+        };
+        let mut variation = Variation::new(&mut self.module, &name, s.lhs.span);
+        let mut residual = Vec::new();
+        for &slot in &field.slots {
+            match variation.of(energy.comps[0], slot) {
+                Ok(r) => residual.push(r),
+                Err(d) => {
+                    self.error(d);
+                    return None;
+                }
+            }
+        }
+        let fluxes = std::mem::take(&mut variation.fluxes);
+        Some((residual, fluxes))
     }
 
     /// Splits an update's rate into its explicit part (returned) and the terms
@@ -323,6 +423,7 @@ impl Expander<'_> {
             linear: operator,
             linear_lets,
             traction,
+            fluxes: Vec::new(),
             span: u.span,
             implicit: true,
         });

@@ -236,6 +236,7 @@ impl Expander<'_> {
             rates: rate.comps,
             constraints,
             traction,
+            fluxes: Vec::new(),
             span: u.span,
         });
     }

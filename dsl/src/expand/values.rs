@@ -249,6 +249,7 @@ impl Expander<'_> {
             location: decl.location.map(|l| l.0),
             location_span: decl.location.map(|l| l.1),
             is_energy: decl.is_energy,
+            is_flux: false,
             span: decl.name.span,
             comps,
         });

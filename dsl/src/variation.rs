@@ -64,18 +64,23 @@ impl<'m> Variation<'m> {
         let pointwise = Differentiator::through_differences(&mut self.m.arena, &lets)
             .diff(e, Var::Slot(slot))?;
         let mut total = self.m.arena.mul(w, pointwise);
-        for op_node in self.operators(e, slot) {
-            let Node::Leaf(SymLeaf::Spatial(op, inner)) = self.m.arena.node(op_node).clone() else {
+        for group in self.operators(e, slot) {
+            let Node::Leaf(SymLeaf::Spatial(op, inner)) = self.m.arena.node(group[0]).clone()
+            else {
                 unreachable!("operators() returns spatial operator nodes")
             };
             let lets = self.m.let_values();
-            let d = Differentiator::through_differences(&mut self.m.arena, &lets)
-                .diff(e, Var::Node(op_node))?;
+            let mut dd = Differentiator::through_differences(&mut self.m.arena, &lets);
+            let mut d = dd.arena.num(0.0);
+            for &node in &group {
+                let part = dd.diff(e, Var::Node(node))?;
+                d = dd.arena.add(d, part);
+            }
             let weight = self.m.arena.mul(w, d);
             if self.m.arena.is_num(weight, 0.0) {
                 continue;
             }
-            let flux = self.flux(op_node, weight);
+            let flux = self.flux(group[0], weight);
             let arena = &mut self.m.arena;
             let back = match op {
                 Spatial::Diff(_) => {
@@ -91,10 +96,13 @@ impl<'m> Variation<'m> {
     }
 
     /// The operator nodes `e` reads (through `let`s and functions, not inside
-    /// other operators) whose operand depends on `slot`, in the order first met.
-    fn operators(&mut self, e: SymId, slot: u32) -> Vec<SymId> {
+    /// other operators) whose operand depends on `slot`, in the order first met,
+    /// those written alike in one group (the arena keeps leaves written at two
+    /// places apart, for their spans: `dot(grad(a), grad(a))` reads `ddx(a)` twice).
+    fn operators(&mut self, e: SymId, slot: u32) -> Vec<Vec<SymId>> {
         let lets = self.m.let_values();
-        let mut found = Vec::new();
+        let mut found: Vec<Vec<SymId>> = Vec::new();
+        let mut written: HashMap<String, usize> = HashMap::new();
         let mut seen = HashSet::new();
         let mut stack = vec![e];
         while let Some(id) = stack.pop() {
@@ -105,7 +113,14 @@ impl<'m> Variation<'m> {
                 Node::Leaf(SymLeaf::Spatial(_, inner)) => {
                     let mut dd = Differentiator::new(&mut self.m.arena, &lets);
                     if dd.depends(inner, Var::Slot(slot)) {
-                        found.push(id);
+                        let text = self.m.display(id);
+                        match written.get(&text) {
+                            Some(&k) => found[k].push(id),
+                            None => {
+                                written.insert(text, found.len());
+                                found.push(vec![id]);
+                            }
+                        }
                     }
                 }
                 Node::Leaf(SymLeaf::Let(c)) => stack.push(lets[c as usize]),

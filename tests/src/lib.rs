@@ -29,6 +29,7 @@ stagger_macros::model!("tests/fixtures/models/poisson.pf");
 stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");
 stagger_macros::model!("tests/fixtures/models/cahn_hilliard.pf");
 stagger_macros::model!("models/at2.pf");
+stagger_macros::model!("tests/fixtures/models/at2_equations.pf");
 
 pub mod fuzz;
 pub mod harness;

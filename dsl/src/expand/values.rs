@@ -45,11 +45,14 @@ impl Expander<'_> {
                 let d = Diagnostic::new(
                     ErrorKind::Role,
                     f.span,
-                    format!("equilibrium field `{}` has no `solve` statement", f.name),
+                    format!(
+                        "equilibrium field `{}` has no `solve` or `minimize` statement",
+                        f.name
+                    ),
                 )
                 .label("declared here")
                 .help(format!(
-                    "add `solve ... = 0 for {}` (the equation that determines it)",
+                    "add `solve ... = 0 for {0}` (the equation that determines it) or `minimize E over {0}` (the energy it minimises)",
                     f.name
                 ));
                 self.error(d);

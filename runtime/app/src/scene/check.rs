@@ -386,7 +386,7 @@ impl Scene {
         if given && info.solves.is_empty() {
             errors.push(self.whole(
                 &format!(
-                    "model `{}` solves for no field (it has no `solve` statement): [solve] has nothing to set",
+                    "model `{}` solves for no field (it has no `solve` or `minimize` statement): [solve] has nothing to set",
                     info.name
                 ),
                 "[solve]",

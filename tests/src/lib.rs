@@ -27,10 +27,12 @@ stagger_macros::model!("tests/fixtures/models/elastic_plate_energy.pf");
 stagger_macros::model!("models/fracture_static.pf");
 stagger_macros::model!("tests/fixtures/models/poisson.pf");
 stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");
+stagger_macros::model!("tests/fixtures/models/crank_nicolson_diffusion.pf");
 stagger_macros::model!("tests/fixtures/models/cahn_hilliard.pf");
 stagger_macros::model!("models/at2.pf");
 stagger_macros::model!("tests/fixtures/models/at2_equations.pf");
 
+pub mod coarsening;
 pub mod fuzz;
 pub mod harness;
 pub mod scenes;

@@ -7,7 +7,7 @@ use stagger_runtime::solve::Settings;
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options};
 use stagger_runtime::{Grid, Location, Model};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
-use stagger_tests::{cahn_hilliard, implicit_diffusion};
+use stagger_tests::{cahn_hilliard, coarsening, crank_nicolson_diffusion, implicit_diffusion};
 use std::f64::consts::PI;
 
 fn options() -> Options {
@@ -49,6 +49,10 @@ fn implicit_kernels_match_interpreter_bitwise() {
             Box::new(cahn_hilliard::CahnHilliard::<f64>::new(grid)),
             cahn_hilliard::SOURCE,
         ),
+        (
+            Box::new(crank_nicolson_diffusion::CrankNicolsonDiffusion::<f64>::new(grid)),
+            crank_nicolson_diffusion::SOURCE,
+        ),
     ];
     for (model, source) in models {
         assert!(
@@ -82,16 +86,18 @@ fn implicit_kernels_match_interpreter_bitwise() {
     }
 }
 
-/// The largest difference at t = 0.05 between backward Euler with `steps` steps
-/// and the exact time evolution of the same discrete mode: c = sin(pi x) sin(pi y)
-/// on a 32 x 32 unit square (an eigenvector of the five-point Laplacian, with
-/// eigenvalue `lam_h`), so what remains is the time error alone.
-fn backward_euler_error(steps: usize) -> f64 {
+/// The largest difference at t = 0.05 between `steps` steps of the diffusion
+/// `make` builds and the exact time evolution of the same discrete mode:
+/// c = sin(pi x) sin(pi y) on a 32 x 32 unit square (an eigenvector of the
+/// five-point Laplacian, with eigenvalue `lam_h`), so what remains is the time
+/// error alone.
+fn time_error(steps: usize, make: &dyn Fn(Grid) -> Box<dyn Model<f64>>) -> f64 {
     let n = 32;
     let h = 1.0 / n as f64;
     let grid = Grid::new(n, n, h, h);
-    let mut m = implicit_diffusion::ImplicitDiffusion::<f64>::new(grid);
-    m.params.D = 1.0;
+    let mut m = make(grid);
+    let d = m.info().param_index("D").unwrap();
+    m.set_param(d, 1.0);
     m.field_mut("c")
         .unwrap()
         .fill_with(&grid, |x, y| (PI * x).sin() * (PI * y).sin());
@@ -112,10 +118,10 @@ fn backward_euler_error(steps: usize) -> f64 {
         })
         .collect();
     let bcs = Boundaries::new(rules);
-    let mut eq = Equilibrium::new(&m, 0).unwrap();
+    let mut eq = Equilibrium::new(&*m, 0).unwrap();
     let (t_end, dt) = (0.05, 0.05 / steps as f64);
     for k in 0..steps {
-        step(&mut m, &mut eq, &bcs, k as f64 * dt, dt);
+        step(&mut *m, &mut eq, &bcs, k as f64 * dt, dt);
     }
     let lam_h = -2.0 * 4.0 / (h * h) * (PI * h / 2.0).sin().powi(2);
     let decay = (lam_h * t_end).exp();
@@ -131,11 +137,19 @@ fn backward_euler_error(steps: usize) -> f64 {
     err
 }
 
+fn backward_euler(grid: Grid) -> Box<dyn Model<f64>> {
+    Box::new(implicit_diffusion::ImplicitDiffusion::<f64>::new(grid))
+}
+
+fn crank_nicolson(grid: Grid) -> Box<dyn Model<f64>> {
+    Box::new(crank_nicolson_diffusion::CrankNicolsonDiffusion::<f64>::new(grid))
+}
+
 #[test]
 fn backward_euler_is_first_order_in_time() {
     let errors: Vec<f64> = [5, 10, 20, 40]
         .iter()
-        .map(|&s| backward_euler_error(s))
+        .map(|&s| time_error(s, &backward_euler))
         .collect();
     eprintln!("backward Euler on the discrete mode, errors at 5/10/20/40 steps: {errors:?}");
     for w in errors.windows(2) {
@@ -147,41 +161,26 @@ fn backward_euler_is_first_order_in_time() {
     assert!(errors[0] < 0.1, "5 large steps: error {}", errors[0]);
 }
 
-/// A Cahn-Hilliard state (`tests/fixtures/models/cahn_hilliard.pf`, kappa = 2, on
-/// 64 x 64 cells of 0.25, periodic) from `c = 1/2 + 0.05 cos(2 pi x / 16)` plus
-/// noise: the cosine is inside the spinodal band (its growth rate at c = 1/2,
-/// k^2 (1 - kappa k^2) with k^2 = 0.154, is 0.107), the noise mostly outside it. Run to
-/// `t_end` in steps of `dt`; the final concentration, the total mass and the free
-/// energy at every step, and the CG iterations.
-fn cahn_hilliard_run(dt: f64, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
-    let n = 64;
-    let h = 0.25;
-    let grid = Grid::new(n, n, h, h);
-    let mut m = cahn_hilliard::CahnHilliard::<f64>::new(grid);
-    let mut rng = Rng::new(11);
-    m.field_mut("c")
-        .unwrap()
-        .fill_with(&grid, |x, _| 0.5 + 0.05 * (2.0 * PI * x / 16.0).cos());
-    {
-        let c = m.field_mut("c").unwrap();
-        for v in c.interior_mut().iter_mut() {
-            *v += rng.uniform(-0.01, 0.01);
-        }
+/// `crank_nicolson(...)`: half the term at the old state (in the explicit step),
+/// half at the new (in the solve), so the time error falls as dt^2.
+#[test]
+fn crank_nicolson_is_second_order_in_time() {
+    let errors: Vec<f64> = [5, 10, 20, 40]
+        .iter()
+        .map(|&s| time_error(s, &crank_nicolson))
+        .collect();
+    eprintln!("Crank-Nicolson on the discrete mode, errors at 5/10/20/40 steps: {errors:?}");
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        // Second order: halving dt quarters the error; 1.9..2.1 for the higher terms.
+        assert!((1.9..2.1).contains(&order), "order {order:.3}: {errors:?}");
     }
-    let bcs = periodic(&m);
-    let mut eq = Equilibrium::new(&m, 0).unwrap();
-    let steps = (t_end / dt).round() as usize;
-    let f_index = m.info().derived.iter().position(|d| d.name == "F").unwrap();
-    let (mut mass, mut energy) = (Vec::new(), Vec::new());
-    let mut iterations = 0;
-    for k in 0..steps {
-        iterations += step(&mut m, &mut eq, &bcs, k as f64 * dt, dt);
-        bcs.apply(&mut m);
-        mass.push(m.field("c").unwrap().interior().sum());
-        energy.push(m.derived(f_index, 0.0).sum());
-    }
-    let c = m.field("c").unwrap().interior().iter().copied().collect();
-    (c, mass, energy, iterations)
+    let be = time_error(5, &backward_euler);
+    assert!(
+        errors[0] < be / 10.0,
+        "5 steps: Crank-Nicolson {} against backward Euler {be}",
+        errors[0]
+    );
 }
 
 /// Cahn-Hilliard at dt = 100 times the explicit limit of its fourth-order term
@@ -194,8 +193,15 @@ fn cahn_hilliard_at_a_hundred_times_the_explicit_limit() {
     let limit = 0.25f64.powi(4) / (32.0 * 2.0);
     let dt = 100.0 * limit;
     let t_end = 600.0 * dt;
-    let (c, mass, energy, its) = cahn_hilliard_run(dt, t_end);
-    let (c_small, _, _, its_small) = cahn_hilliard_run(dt / 10.0, t_end);
+    // 64 x 64 periodic cells of 0.25 from c = 1/2 + 0.05 cos(2 pi x / 16) plus
+    // noise: the cosine is inside the spinodal band (its growth rate at c = 1/2,
+    // k^2 (1 - kappa k^2) with k^2 = 0.154, is 0.107), the noise mostly outside
+    // it. (`cargo run --release -p stagger-tests --example coarsening` runs the
+    // same on to the separated state.)
+    let large = coarsening::run(64, 0.25, dt, t_end);
+    let small = coarsening::run(64, 0.25, dt / 10.0, t_end);
+    let (c, mass, energy, its) = (large.c, large.mass, large.energy, large.iterations);
+    let (c_small, its_small) = (small.c, small.iterations);
     let m0 = 0.5 * 64.0 * 64.0;
     let drift = mass.iter().map(|m| (m - mass[0]).abs()).fold(0.0, f64::max);
     let rises = energy

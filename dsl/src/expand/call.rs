@@ -4,9 +4,10 @@
 use super::*;
 
 impl Expander<'_> {
-    /// `implicit(e)` in an update's rate: `e` recorded, a marker in its place
-    /// (one per component); anywhere else an error.
-    fn implicit_term(&mut self, v: &Value, span: Span) -> Result<Value, ()> {
+    /// `implicit(e)` (`theta` 1) or `crank_nicolson(e)` (1/2) in an update's
+    /// rate: `e` recorded, a marker in its place (one per component); anywhere
+    /// else an error.
+    fn implicit_term(&mut self, v: &Value, span: Span, theta: f64) -> Result<Value, ()> {
         let Some(terms) = self.implicit.as_mut() else {
             let d = Diagnostic::new(
                 ErrorKind::Invalid,
@@ -21,7 +22,7 @@ impl Expander<'_> {
         let mut comps = Vec::new();
         for &c in &v.comps {
             let k = terms.len() as u32;
-            terms.push(c);
+            terms.push((c, theta));
             comps.push(k);
         }
         let arena = &mut self.module.arena;
@@ -53,7 +54,7 @@ impl Expander<'_> {
             match name.name.as_str() {
                 "dot" | "pow" | "vec" => 2,
                 "ddx" | "ddy" | "grad" | "div" | "sym_grad" | "tr" | "lap5" | "lap9" | "avg"
-                | "implicit" => 1,
+                | "implicit" | "crank_nicolson" => 1,
                 other if let Some(f) = Func::from_name(other) => f.arity(),
                 _ => {
                     let d = match self.names.get(&name.name) {
@@ -132,8 +133,10 @@ impl Expander<'_> {
             let id = apply(&mut self.module.arena, k as u32, primes, actual, value);
             return Ok(Value::scalar(id));
         }
-        if name.name == "implicit" {
-            return self.implicit_term(&values[0], span);
+        match name.name.as_str() {
+            "implicit" => return self.implicit_term(&values[0], span, 1.0),
+            "crank_nicolson" => return self.implicit_term(&values[0], span, 0.5),
+            _ => {}
         }
         let v = &values[0];
         let arena = &mut self.module.arena;

@@ -33,6 +33,7 @@ pub const MAX_SWITCHES: usize = 6;
 const BUILTIN_FUNCTIONS: &[&str] = &[
     "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "dot", "pow", "tanh",
     "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "vec", "d", "implicit",
+    "crank_nicolson",
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -117,9 +118,11 @@ struct Expander<'a> {
     fn_state: Vec<Lazy<SymId>>,
     /// Parameter names of the function body being expanded.
     fn_args: Option<Vec<String>>,
-    /// While an update's rate is expanded: the terms its `implicit(...)` calls
-    /// mark, each standing in the rate as the leaf `Arg(IMPLICIT + k)`.
-    implicit: Option<Vec<SymId>>,
+    /// While an update's rate is expanded: the terms its `implicit(...)` and
+    /// `crank_nicolson(...)` calls mark, each standing in the rate as the leaf
+    /// `Arg(IMPLICIT + k)`, with the weight of its new value (theta: 1 for
+    /// backward Euler, 1/2 for Crank-Nicolson).
+    implicit: Option<Vec<(SymId, f64)>>,
 }
 
 /// The first `Arg` index of the markers of `implicit(...)` terms (function

@@ -312,7 +312,7 @@ impl Expander<'_> {
         u: &ast::UpdateDecl,
         field_index: usize,
         rates: &mut [SymId],
-        terms: &[SymId],
+        terms: &[(SymId, f64)],
         constraints: &[Constraint],
         integrator: Integrator,
     ) -> Option<Vec<SymId>> {
@@ -340,14 +340,27 @@ impl Expander<'_> {
         for &r in rates.iter() {
             let arena = &mut self.module.arena;
             let zero = arena.num(0.0);
+            // What the explicit step keeps of each term: none of a backward-Euler
+            // one, half of a Crank-Nicolson one (at the old state, as the rate is).
+            let kept: Vec<SymId> = terms
+                .iter()
+                .map(|&(term, theta)| {
+                    if theta == 1.0 {
+                        zero
+                    } else {
+                        let w = arena.num(1.0 - theta);
+                        arena.mul(w, term)
+                    }
+                })
+                .collect();
             let e = substitute(arena, r, &|l| match l {
-                SymLeaf::Arg(k) if *k >= IMPLICIT => Some(zero),
+                SymLeaf::Arg(k) if *k >= IMPLICIT => Some(kept[(*k - IMPLICIT) as usize]),
                 _ => None,
             });
             explicit.push(e);
             // The implicit part: the rate's derivative by each marker times the term.
             let mut sum = self.module.arena.num(0.0);
-            for (k, &term) in terms.iter().enumerate() {
+            for (k, &(term, theta)) in terms.iter().enumerate() {
                 let var = Var::Arg(IMPLICIT + k as u32);
                 let mut dd = Differentiator::new(&mut self.module.arena, &lets);
                 let coef = match dd.diff(r, var) {
@@ -377,6 +390,12 @@ impl Expander<'_> {
                 }
                 let arena = &mut self.module.arena;
                 let p = arena.mul(coef, term);
+                let p = if theta == 1.0 {
+                    p
+                } else {
+                    let w = arena.num(theta);
+                    arena.mul(w, p)
+                };
                 sum = arena.add(sum, p);
             }
             implicit.push(sum);

@@ -28,13 +28,26 @@ fn main() {
         let start = Instant::now();
         let r = run(n, h, factor * limit, t_end);
         let seconds = start.elapsed().as_secs_f64();
-        let drift = r.mass.iter().map(|m| (m - r.mass[0]).abs()).fold(0.0, f64::max);
-        let rise = r.energy.windows(2).map(|w| w[1] - w[0]).fold(f64::MIN, f64::max);
-        let (lo, hi) = r.c.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let drift = r
+            .mass
+            .iter()
+            .map(|m| (m - r.mass[0]).abs())
+            .fold(0.0, f64::max);
+        let rise = r
+            .energy
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::MIN, f64::max);
+        let (lo, hi) =
+            r.c.iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
         let gap = match &reference {
             Some(c0) => format!(
                 "{:.2e}",
-                r.c.iter().zip(c0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+                r.c.iter()
+                    .zip(c0)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
             ),
             None => "(reference)".to_string(),
         };

@@ -42,17 +42,16 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
     let steps = 600;
     let mut peak = (0.0_f64, 0.0);
     let mut last_alpha = 0.0;
+    let mut worst = 0.0_f64;
     for k in 1..=steps {
         let eps = 3.0 * eps_c * k as f64 / steps as f64;
         m.params.exx = eps;
         let t = k as f64;
+        // As a run orders them: the solves in statement order, then the step.
         bcs.apply(&mut m);
         solve_u
             .solve(&mut m, &bcs, t, 1.0, &options)
             .unwrap_or_else(|e| panic!("{e}"));
-        bcs.apply(&mut m);
-        m.step(t, 1.0); // H = max(H, psi)
-        bcs.apply(&mut m);
         solve_d
             .solve(&mut m, &bcs, t, 1.0, &options)
             .unwrap_or_else(|e| panic!("{e}"));
@@ -65,14 +64,24 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
             "damage fell from {last_alpha} to {alpha}"
         );
         last_alpha = alpha;
+        // The damage is the minimiser at this step's strain (the load only grows,
+        // so the history is this step's psi = E eps^2 / 2): no step of lag.
+        let minimiser = e * eps * eps / (e * eps * eps + gc / l);
+        worst = worst.max((alpha - minimiser).abs());
         if sigma > peak.0 {
             peak = (sigma, eps);
         }
+        m.step(t, 1.0); // H = max(H, psi)
     }
     let strength = 3.0 * 3f64.sqrt() / 16.0 * (e * gc / l).sqrt();
     eprintln!(
-        "AT2 bar: peak stress {:.5} at strain {:.4}; (3 sqrt(3)/16) sqrt(E Gc/l) = {strength:.5} at {eps_c:.4}; damage at the end {last_alpha:.4}",
+        "AT2 bar: peak stress {:.5} at strain {:.4}; (3 sqrt(3)/16) sqrt(E Gc/l) = {strength:.5} at {eps_c:.4}; damage at the end {last_alpha:.4}, off the minimiser at its strain by at most {worst:.1e}",
         peak.0, peak.1
+    );
+    // Each solve stops at 1e-12 of its residual.
+    assert!(
+        worst <= 1e-9,
+        "damage off the minimiser at its strain by {worst:e}"
     );
     // Within 1%: the load steps sample the peak to (3 eps_c / 600)^2 / eps_c^2, about 3e-5.
     assert!(

@@ -31,8 +31,30 @@ pub const MAX_SWITCHES: usize = 6;
 
 /// Builtin names a model cannot redefine.
 const BUILTIN_FUNCTIONS: &[&str] = &[
-    "ddx", "ddy", "grad", "div", "sym_grad", "tr", "lap5", "lap9", "avg", "dot", "pow", "tanh",
-    "exp", "log", "sqrt", "abs", "sin", "cos", "min", "max", "step", "vec", "d", "implicit",
+    "ddx",
+    "ddy",
+    "grad",
+    "div",
+    "sym_grad",
+    "tr",
+    "lap5",
+    "lap9",
+    "avg",
+    "dot",
+    "pow",
+    "tanh",
+    "exp",
+    "log",
+    "sqrt",
+    "abs",
+    "sin",
+    "cos",
+    "min",
+    "max",
+    "step",
+    "vec",
+    "d",
+    "implicit",
     "crank_nicolson",
 ];
 

@@ -340,6 +340,11 @@ fn multigrid_iterations_stay_flat_for_poisson() {
     );
     assert!(jacobi[3] >= 6 * jacobi[0], "Jacobi {jacobi:?}");
     assert!(mg[3] <= mg[0] + 8, "multigrid {mg:?}");
+    for w in errors.windows(2) {
+        // Second order in space; 1.9 for the higher terms at n = 32.
+        let order = (w[0] / w[1]).log2();
+        assert!(order > 1.9, "order {order:.2}: {errors:?}");
+    }
 }
 
 /// Multigrid preconditioning of the plate gives the same solution as Jacobi's.

@@ -92,7 +92,19 @@ fn implicit_kernels_match_interpreter_bitwise() {
 /// five-point Laplacian, with eigenvalue `lam_h`), so what remains is the time
 /// error alone.
 fn time_error(steps: usize, make: &dyn Fn(Grid) -> Box<dyn Model<f64>>) -> f64 {
-    let n = 32;
+    error_at(32, steps, make, false)
+}
+
+/// The largest difference at t = 0.05 between `steps` steps of the diffusion
+/// `make` builds on an `n` x `n` unit square and the exact evolution of the mode
+/// c = sin(pi x) sin(pi y): of the discrete mode (`continuum` false: the time
+/// error alone), or of the continuum's (true: the time and the space errors).
+fn error_at(
+    n: usize,
+    steps: usize,
+    make: &dyn Fn(Grid) -> Box<dyn Model<f64>>,
+    continuum: bool,
+) -> f64 {
     let h = 1.0 / n as f64;
     let grid = Grid::new(n, n, h, h);
     let mut m = make(grid);
@@ -123,7 +135,11 @@ fn time_error(steps: usize, make: &dyn Fn(Grid) -> Box<dyn Model<f64>>) -> f64 {
     for k in 0..steps {
         step(&mut *m, &mut eq, &bcs, k as f64 * dt, dt);
     }
-    let lam_h = -2.0 * 4.0 / (h * h) * (PI * h / 2.0).sin().powi(2);
+    let lam_h = if continuum {
+        -2.0 * PI * PI
+    } else {
+        -2.0 * 4.0 / (h * h) * (PI * h / 2.0).sin().powi(2)
+    };
     let decay = (lam_h * t_end).exp();
     let c = m.field("c").unwrap();
     let mut err = 0.0_f64;
@@ -159,6 +175,33 @@ fn backward_euler_is_first_order_in_time() {
     }
     // 5 steps of dt = 0.01 are 41 times the explicit limit h^2 / (4 D) = 2.4e-4.
     assert!(errors[0] < 0.1, "5 large steps: error {}", errors[0]);
+}
+
+/// The implicit diffusions against the continuum's decay of the mode, on grids
+/// of 16, 32 and 64 cells a side: second order in space, with backward Euler's
+/// steps shrinking as h^2 and Crank-Nicolson's as h (so that each time error
+/// shrinks as h^2 too).
+#[test]
+fn implicit_diffusion_is_second_order_in_space() {
+    let be: Vec<f64> = [(16, 20), (32, 80), (64, 320)]
+        .iter()
+        .map(|&(n, steps)| error_at(n, steps, &backward_euler, true))
+        .collect();
+    let cn: Vec<f64> = [(16, 10), (32, 20), (64, 40)]
+        .iter()
+        .map(|&(n, steps)| error_at(n, steps, &crank_nicolson, true))
+        .collect();
+    eprintln!(
+        "implicit diffusion against the continuum at n = 16, 32, 64: backward Euler {be:?}, Crank-Nicolson {cn:?}"
+    );
+    for errors in [&be, &cn] {
+        for w in errors.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            // Second order: the error quarters as h halves; 1.9..2.1 for the
+            // higher terms.
+            assert!((1.9..2.1).contains(&order), "order {order:.3}: {errors:?}");
+        }
+    }
 }
 
 /// `crank_nicolson(...)`: half the term at the old state (in the explicit step),

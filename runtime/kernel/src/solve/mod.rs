@@ -16,6 +16,14 @@
 //! gives the same bits on any number of threads. A solve that does not reach its
 //! tolerance is an error that carries the residual history ([`NotConverged`]),
 //! never an unconverged answer passed on as a solution.
+//!
+//! The methods are ours rather than a crate's: `faer`'s matrix-free `operator`
+//! module (0.23, 0.24: conjugate gradients, BiCGStab, LSMR over its `LinOp`
+//! trait) was the one candidate, but its `apply(&self, ..)` would have to wrap
+//! a generated kernel, which writes into its own state, in a lock at every
+//! application; it reports the final residual, not the history a failed solve
+//! must give; and the masking of points a boundary determines and the
+//! projection of rigid-body modes would sit outside it all the same.
 
 pub mod bicgstab;
 pub mod cg;

@@ -61,3 +61,10 @@ fn antiplane_generated_code_is_unchanged() {
 fn elastic_plate_solve_kernels_are_unchanged() {
     check("elastic_plate", &small("elastic_plate"), Strategy::Fused);
 }
+
+/// The AT2 model's two minimised energies: the fluxes of their first variations
+/// and the kernels of both solves.
+#[test]
+fn at2_minimum_kernels_are_unchanged() {
+    check("at2", &shipped("at2"), Strategy::Fused);
+}

@@ -347,12 +347,12 @@ fn multigrid_iterations_stay_flat_for_poisson() {
     }
 }
 
-/// Multigrid preconditioning of the plate gives the same solution as Jacobi's.
-/// Its iterations are not flat here: the strain of eqs 2.2.4-2.2.6 (averaged
-/// differences over a cell) does not see a checkerboard of the displacement, so
-/// the operator has a branch of near-zero-energy, high-frequency (hourglass)
-/// modes that a pointwise smoother cannot damp and a coarse grid cannot
-/// represent. The test records the counts and asserts the solution.
+/// Multigrid preconditioning of the plate gives the same solution as Jacobi's,
+/// in under a quarter of its iterations. They are not flat: the strain of eqs
+/// 2.2.4-2.2.6 (averaged differences over a cell) does not see a checkerboard of
+/// the displacement, and while the cycle corrects the modulated branch of such
+/// modes on the coarse grids, the kernels rebuilt there are blind to their own
+/// checkerboard (see `stagger_runtime::solve::multigrid`).
 #[test]
 fn multigrid_solves_the_plate_to_the_same_solution() {
     let (mut jacobi, mut mg) = (Vec::new(), Vec::new());
@@ -368,6 +368,9 @@ fn multigrid_solves_the_plate_to_the_same_solution() {
         mg.push(im);
     }
     eprintln!("plate iterations at n = 16, 32, 64: Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}");
+    for (j, m) in jacobi.iter().zip(&mg) {
+        assert!(4 * m < *j, "Jacobi-CG {jacobi:?}, multigrid-CG {mg:?}");
+    }
 }
 
 /// A plate free on every side, heated uniformly (a thermal trace strain `theta`

@@ -511,7 +511,21 @@ mod multigrid_tests {
     /// Iterations of CG to a relative residual of 1e-8 on the Laplacian with a
     /// fixed right-hand side, with the V-cycle and without.
     fn iterations(n: usize) -> (usize, usize, usize) {
-        let a = Stencil::laplacian(n);
+        iterations_of(&|n| Stencil::laplacian(n), n)
+    }
+
+    /// [`iterations`] of the operator `make` builds.
+    fn iterations_of(make: &dyn Fn(usize) -> Stencil, n: usize) -> (usize, usize, usize) {
+        iterations_with(make, n, Cycle::default())
+    }
+
+    /// [`iterations_of`] with the cycle's settings.
+    fn iterations_with(
+        make: &dyn Fn(usize) -> Stencil,
+        n: usize,
+        cycle: Cycle,
+    ) -> (usize, usize, usize) {
+        let a = make(n);
         let b: Vec<f64> = (0..a.unknowns())
             .map(|k| ((k * 7919) % 101) as f64 / 101.0)
             .collect();
@@ -520,11 +534,7 @@ mod multigrid_tests {
             max_iterations: 5000,
         };
         let plain = cg::solve(&a, &Identity, &b, &mut vec![0.0; a.unknowns()], &s).unwrap();
-        let mg = Multigrid::new(
-            Box::new(LaplacianLevel(Stencil::laplacian(n))),
-            Cycle::default(),
-        )
-        .unwrap();
+        let mg = Multigrid::new(Box::new(LaplacianLevel(make(n))), cycle).unwrap();
         let with = cg::solve(&a, &mg, &b, &mut vec![0.0; a.unknowns()], &s)
             .unwrap_or_else(|e| panic!("{e}"));
         (plain.iterations, with.iterations, mg.depth())
@@ -543,6 +553,47 @@ mod multigrid_tests {
         assert!(hi - lo <= 2 && hi <= 15, "{runs:?}");
         for w in runs.windows(2) {
             assert!(w[1].0 as f64 > 1.6 * w[0].0 as f64, "plain CG: {runs:?}");
+        }
+    }
+
+    /// The skew Laplacian's checkerboard costs as little as a smooth field (its
+    /// two colours decouple): the cycle finds it on every level and corrects it
+    /// on the coarse grids as a modulated smooth field, which takes fewer
+    /// iterations than the cycle without that correction. (Neither is flat: the
+    /// kernels rediscretised on a coarse grid are blind to its checkerboard too,
+    /// though what restricts there from the fine grid is not cheap on it.) The
+    /// Laplacian's checkerboard is its top mode, which the cycle leaves to the
+    /// smoother.
+    #[test]
+    fn the_checkerboard_correction_helps_the_skew_laplacian() {
+        let skew = Multigrid::new(
+            Box::new(LaplacianLevel(Stencil::skew_laplacian(63))),
+            Cycle::default(),
+        )
+        .unwrap();
+        let plain = Multigrid::new(
+            Box::new(LaplacianLevel(Stencil::laplacian(63))),
+            Cycle::default(),
+        )
+        .unwrap();
+        // Every level but perhaps the coarsest (3 x 3: its sides hold the checkerboard).
+        assert!(skew.checkerboard_levels() + 1 >= skew.depth());
+        assert_eq!(plain.checkerboard_levels(), 0);
+        let without = Cycle {
+            checkerboard: false,
+            ..Cycle::default()
+        };
+        let mut runs = Vec::new();
+        for n in [31, 63, 127, 255] {
+            let with = iterations_of(&|n| Stencil::skew_laplacian(n), n);
+            let alone = iterations_with(&|n| Stencil::skew_laplacian(n), n, without);
+            runs.push((with.0, with.1, alone.1));
+        }
+        eprintln!(
+            "skew Laplacian (plain CG, multigrid CG, without the checkerboard correction) at n = 31, 63, 127, 255: {runs:?}"
+        );
+        for r in &runs {
+            assert!(r.1 < r.2 && 4 * r.1 < r.0, "{runs:?}");
         }
     }
 }

@@ -5,6 +5,20 @@
 //! refined. With as many smoothing sweeps after the coarse correction as before
 //! and a restriction that is the prolongation's transpose up to a factor, the
 //! cycle is symmetric, and conjugate gradients can take it.
+//!
+//! Some operators have a second branch of low-energy modes at the checkerboard:
+//! the staggered strain of averaged differences (eqs 2.2.4-2.2.6) does not see
+//! `(-1)^(i+j)` times a smooth field, so such a field costs only the energy of
+//! its smooth envelope's gradient. No pointwise smoother damps it and no coarse
+//! grid represents it. Where a level's checkerboard has less than half the
+//! energy its diagonal gives it, the cycle adds a second coarse correction on
+//! the modulated residual: with `H` the checkerboard of a level, `H P H_c` and
+//! `H_c R H` move smooth envelopes of modulated fields between the levels, and
+//! the coarse level's own operator stands for the modulated one (`H_c A_c H_c`
+//! is the coarse discretisation of the operator `H A H` on smooth fields, as
+//! `A_c` is of `A`). The two corrections are added (from the same residual),
+//! which keeps the cycle symmetric; each level then calls the next twice, which
+//! at most doubles the cost of the cycle (the levels shrink fourfold).
 
 use super::precondition::inverse_diagonal;
 use super::vector::residual;
@@ -20,6 +34,11 @@ pub trait Level: Operator + Send {
     fn restrict(&self, fine: &[f64], coarse: &mut [f64]);
     /// A correction on the coarser level added to this one's vector.
     fn prolong_add(&self, coarse: &[f64], fine: &mut [f64]);
+    /// Multiplies `v`, a vector of this level, by the checkerboard `(-1)^(i+j)`
+    /// of its grid points; `false` (and `v` unchanged) for a level without a grid.
+    fn modulate(&self, _v: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// The V-cycle's settings.
@@ -27,11 +46,16 @@ pub trait Level: Operator + Send {
 pub struct Cycle {
     /// Jacobi sweeps before and after the coarse correction on every level.
     pub sweeps: usize,
-    /// The Jacobi damping (2/3 damps the high half of the Laplacian's spectrum
-    /// best in 2-D).
+    /// The Jacobi damping where the spectrum of `D^-1 A` reaches 2, as a
+    /// Laplacian's does (2/3 damps the high half of its spectrum best in 2-D);
+    /// each level scales it by `2 / rho`, `rho` the top of its own spectrum
+    /// (an elasticity's reaches past 3, where 2/3 would amplify the top modes).
     pub damping: f64,
     /// Sweeps on the coarsest level, in place of an exact solve.
     pub coarsest_sweeps: usize,
+    /// A second coarse correction for the modulated residual on levels whose
+    /// checkerboard is a low-energy mode (see the module's text).
+    pub checkerboard: bool,
 }
 
 impl Default for Cycle {
@@ -40,6 +64,7 @@ impl Default for Cycle {
             sweeps: 2,
             damping: 2.0 / 3.0,
             coarsest_sweeps: 50,
+            checkerboard: true,
         }
     }
 }
@@ -47,6 +72,10 @@ impl Default for Cycle {
 /// The levels of a hierarchy with their inverse diagonals.
 pub struct Multigrid {
     levels: Vec<(Box<dyn Level>, Vec<f64>)>,
+    /// Per level: its checkerboard is a low-energy mode (see the module's text).
+    checkerboard: Vec<bool>,
+    /// Per level: the Jacobi damping, `cycle.damping` scaled to its spectrum.
+    damping: Vec<f64>,
     cycle: Cycle,
 }
 
@@ -66,7 +95,25 @@ impl Multigrid {
             next = level.coarser();
             levels.push((level, inverse));
         }
-        Ok(Multigrid { levels, cycle })
+        let checkerboard = levels
+            .iter()
+            .map(|(level, inverse)| {
+                cycle.checkerboard && low_energy_checkerboard(&**level, inverse)
+            })
+            .collect();
+        let damping = levels
+            .iter()
+            .map(|(level, inverse)| {
+                let rho = spectral_radius(&**level, inverse);
+                cycle.damping * 2.0 / rho.max(2.0)
+            })
+            .collect();
+        Ok(Multigrid {
+            levels,
+            checkerboard,
+            damping,
+            cycle,
+        })
     }
 
     /// The number of levels, the finest included.
@@ -74,14 +121,20 @@ impl Multigrid {
         self.levels.len()
     }
 
+    /// The levels whose checkerboard gets its own coarse correction.
+    pub fn checkerboard_levels(&self) -> usize {
+        self.checkerboard.iter().filter(|&&c| c).count()
+    }
+
     /// `sweeps` damped Jacobi sweeps on `A x = b` at level `l`.
     fn smooth(&self, l: usize, b: &[f64], x: &mut [f64], sweeps: usize) {
         let (a, inv) = &self.levels[l];
+        let omega = self.damping[l];
         let mut ax = vec![0.0; x.len()];
         for _ in 0..sweeps {
             a.apply(x, &mut ax);
             for ((x, (b, ax)), d) in x.iter_mut().zip(b.iter().zip(&ax)).zip(inv) {
-                *x += self.cycle.damping * d * (b - ax);
+                *x += omega * d * (b - ax);
             }
         }
     }
@@ -103,9 +156,67 @@ impl Multigrid {
         a.restrict(&r, &mut rc);
         let mut ec = vec![0.0; n_coarse];
         self.v_cycle(l + 1, &rc, &mut ec);
+        if self.checkerboard[l] {
+            // The modulated branch, from the same residual: H P H_c of the coarse
+            // cycle on H_c R H r.
+            let coarse = &self.levels[l + 1].0;
+            a.modulate(&mut r);
+            a.restrict(&r, &mut rc);
+            coarse.modulate(&mut rc);
+            let mut ec2 = vec![0.0; n_coarse];
+            self.v_cycle(l + 1, &rc, &mut ec2);
+            coarse.modulate(&mut ec2);
+            let mut e = vec![0.0; x.len()];
+            a.prolong_add(&ec2, &mut e);
+            a.modulate(&mut e);
+            for (x, e) in x.iter_mut().zip(&e) {
+                *x += e;
+            }
+        }
         a.prolong_add(&ec, x);
         self.smooth(l, b, x, self.cycle.sweeps);
     }
+}
+
+/// The top of the spectrum of `D^-1 A` on `level`, by twenty steps of the power
+/// method from a fixed vector that excites every mode, raised by 5% (the
+/// method approaches it from below).
+fn spectral_radius(level: &dyn Level, inverse: &[f64]) -> f64 {
+    let n = level.unknowns();
+    let mut v: Vec<f64> = (0..n)
+        .map(|k| ((k as f64 + 1.0) * 0.618_033_988_75).fract() - 0.5)
+        .collect();
+    let mut av = vec![0.0; n];
+    let mut rho = 0.0;
+    for _ in 0..20 {
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm == 0.0 || !norm.is_finite() {
+            break;
+        }
+        v.iter_mut().for_each(|x| *x /= norm);
+        level.apply(&v, &mut av);
+        for ((w, a), d) in v.iter_mut().zip(&av).zip(inverse) {
+            *w = a * d;
+        }
+        rho = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    }
+    1.05 * rho
+}
+
+/// Whether the checkerboard of `level`'s grid has less than half the energy
+/// its diagonal gives it (`inverse` is the inverse diagonal): `v.Av < d.v^2 / 2`,
+/// where for a Laplacian it is twice as much (the checkerboard is its top mode).
+fn low_energy_checkerboard(level: &dyn Level, inverse: &[f64]) -> bool {
+    let n = level.unknowns();
+    let mut v = vec![1.0; n];
+    if !level.modulate(&mut v) {
+        return false;
+    }
+    let mut av = vec![0.0; n];
+    level.apply(&v, &mut av);
+    let energy: f64 = v.iter().zip(&av).map(|(v, a)| v * a).sum();
+    let diagonal: f64 = v.iter().zip(inverse).map(|(v, d)| v * v / d).sum();
+    energy < 0.5 * diagonal
 }
 
 impl Preconditioner for Multigrid {

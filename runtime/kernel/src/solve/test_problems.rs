@@ -12,6 +12,8 @@ pub struct Stencil {
     pub k2: f64,
     /// The coefficient on the edge between column `i` and `i + 1` (length `n + 1`).
     pub a_x: Vec<f64>,
+    /// The skew Laplacian instead (see [`Stencil::skew_laplacian`]).
+    pub skew: bool,
 }
 
 impl Stencil {
@@ -21,6 +23,20 @@ impl Stencil {
             c: 0.0,
             k2: 0.0,
             a_x: vec![1.0; n + 1],
+            skew: false,
+        }
+    }
+
+    /// The negative Laplacian of the averaged gradient: the gradient at the
+    /// cells from the four corners' averaged differences, its divergence back to
+    /// the points, `(4 u - u[i +- 1, j +- 1]) / (2 h^2)`. It reads the diagonal
+    /// neighbours only, so the two checkerboard colours decouple and
+    /// `(-1)^(i+j)` times a smooth field costs as little as the field: the
+    /// scalar case of the staggered strain's checkerboard.
+    pub fn skew_laplacian(n: usize) -> Stencil {
+        Stencil {
+            skew: true,
+            ..Stencil::laplacian(n)
         }
     }
 
@@ -52,6 +68,12 @@ impl Operator for Stencil {
         };
         for j in 0..n {
             for i in 0..n {
+                if self.skew {
+                    let corners =
+                        at(i - 1, j - 1) + at(i + 1, j - 1) + at(i - 1, j + 1) + at(i + 1, j + 1);
+                    y[(j * n + i) as usize] = (4.0 * at(i, j) - corners) / (2.0 * h2);
+                    continue;
+                }
                 let (aw, ae) = (self.a_x[i as usize], self.a_x[i as usize + 1]);
                 let u = at(i, j);
                 let diffusion = (aw * (u - at(i - 1, j)) - ae * (at(i + 1, j) - u)
@@ -65,6 +87,9 @@ impl Operator for Stencil {
 
     fn diagonal(&self) -> Vec<f64> {
         let h2 = self.h() * self.h();
+        if self.skew {
+            return vec![2.0 / h2; self.unknowns()];
+        }
         (0..self.unknowns())
             .map(|k| {
                 let i = k % self.n;
@@ -101,8 +126,11 @@ impl LaplacianLevel {
 impl super::multigrid::Level for LaplacianLevel {
     fn coarser(&self) -> Option<Box<dyn super::multigrid::Level>> {
         (self.0.n >= 7).then(|| {
-            Box::new(LaplacianLevel(Stencil::laplacian(self.nc())))
-                as Box<dyn super::multigrid::Level>
+            let coarse = Stencil {
+                skew: self.0.skew,
+                ..Stencil::laplacian(self.nc())
+            };
+            Box::new(LaplacianLevel(coarse)) as Box<dyn super::multigrid::Level>
         })
     }
 
@@ -124,6 +152,16 @@ impl super::multigrid::Level for LaplacianLevel {
                 coarse[jc * nc + ic] = s / 16.0;
             }
         }
+    }
+
+    fn modulate(&self, v: &mut [f64]) -> bool {
+        let n = self.0.n;
+        for (k, v) in v.iter_mut().enumerate() {
+            if (k % n + k / n) % 2 == 1 {
+                *v = -*v;
+            }
+        }
+        true
     }
 
     fn prolong_add(&self, coarse: &[f64], fine: &mut [f64]) {

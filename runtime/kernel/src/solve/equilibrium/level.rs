@@ -117,6 +117,17 @@ impl<T: Real> multigrid::Level for GridLevel<T> {
         }
     }
 
+    fn modulate(&self, v: &mut [f64]) -> bool {
+        let (nx, n) = (self.grid.nx, self.grid.nx * self.grid.ny);
+        for (k, v) in v.iter_mut().enumerate() {
+            let p = k % n;
+            if (p % nx + p / nx) % 2 == 1 {
+                *v = -*v;
+            }
+        }
+        true
+    }
+
     fn prolong_add(&self, coarse: &[f64], fine: &mut [f64]) {
         let Some((cg, fixed)) = &self.coarse else {
             return;

@@ -123,6 +123,10 @@ pub enum Func {
     Sin,
     /// `cos(a)`
     Cos,
+    /// `atan(a)`, in (-pi/2, pi/2).
+    Atan,
+    /// `atan2(y, x)`, the angle of the point `(x, y)`, in (-pi, pi].
+    Atan2,
     /// `min(a, b)`
     Min,
     /// `max(a, b)`
@@ -142,6 +146,8 @@ impl Func {
             "abs" => Func::Abs,
             "sin" => Func::Sin,
             "cos" => Func::Cos,
+            "atan" => Func::Atan,
+            "atan2" => Func::Atan2,
             "min" => Func::Min,
             "max" => Func::Max,
             "step" => Func::Step,
@@ -159,16 +165,18 @@ impl Func {
             Func::Abs => "abs",
             Func::Sin => "sin",
             Func::Cos => "cos",
+            Func::Atan => "atan",
+            Func::Atan2 => "atan2",
             Func::Min => "min",
             Func::Max => "max",
             Func::Step => "step",
         }
     }
 
-    /// Number of arguments: 2 for `min` and `max`, 1 for the others.
+    /// Number of arguments: 2 for `min`, `max` and `atan2`, 1 for the others.
     pub fn arity(self) -> usize {
         match self {
-            Func::Min | Func::Max => 2,
+            Func::Min | Func::Max | Func::Atan2 => 2,
             _ => 1,
         }
     }
@@ -183,6 +191,8 @@ impl Func {
             Func::Abs => a.abs(),
             Func::Sin => a.sin(),
             Func::Cos => a.cos(),
+            Func::Atan => a.atan(),
+            Func::Atan2 => a.atan2(b),
             Func::Min => a.min(b),
             Func::Max => a.max(b),
             Func::Step => {

@@ -241,6 +241,20 @@ impl<'a> Differentiator<'a> {
                     a.mul(yp, dx)
                 }
             }
+            Node::Call(Func::Atan2, args) => {
+                // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2)
+                let (y, x) = (args[0], args[1]);
+                let dy = self.diff_memo(y, var, memo)?;
+                let dx = self.diff_memo(x, var, memo)?;
+                let a = &mut *self.arena;
+                let xdy = a.mul(x, dy);
+                let ydx = a.mul(y, dx);
+                let num = a.sub(xdy, ydx);
+                let xx = a.mul(x, x);
+                let yy = a.mul(y, y);
+                let r2 = a.add(xx, yy);
+                a.div(num, r2)
+            }
             Node::Call(f, args) => {
                 let x = args[0];
                 let dx = self.diff_memo(x, var, memo)?;
@@ -265,6 +279,13 @@ impl<'a> Differentiator<'a> {
                         let s = a.call(Func::Sin, vec![x]);
                         a.neg(s)
                     }
+                    Func::Atan => {
+                        let one = a.num(1.0);
+                        let xx = a.mul(x, x);
+                        let d = a.add(one, xx);
+                        a.div(one, d)
+                    }
+                    Func::Atan2 => unreachable!("atan2 is differentiated above"),
                     Func::Abs | Func::Min | Func::Max | Func::Step => {
                         return Err(Diagnostic::new(
                             ErrorKind::Invalid,
@@ -456,6 +477,33 @@ mod tests {
             let got = eval(&a, dg, v);
             let want = 12.0 * v * v - 12.0 * v * v * v;
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+    }
+
+    /// `atan(x)' = 1/(1 + x^2)`; `atan2(x, c)` and `atan2(c, x)` by their
+    /// argument `x`, against central differences of the functions themselves.
+    #[test]
+    fn derivatives_of_the_arc_tangents() {
+        let mut a = SymArena::new();
+        let x = a.leaf(SymLeaf::Arg(0));
+        let c = a.num(-0.7);
+        let fs = [
+            a.call(Func::Atan, vec![x]),
+            a.call(Func::Atan2, vec![x, c]),
+            a.call(Func::Atan2, vec![c, x]),
+        ];
+        let lets: Vec<SymId> = Vec::new();
+        for f in fs {
+            let df = Differentiator::new(&mut a, &lets)
+                .diff(f, Var::Arg(0))
+                .unwrap();
+            for v in [-2.0, -0.3, 0.4, 1.5] {
+                let h = 1e-6;
+                let want = (eval(&a, f, v + h) - eval(&a, f, v - h)) / (2.0 * h);
+                let got = eval(&a, df, v);
+                // Central differences of step 1e-6: error about 1e-12 h^-1 round-off.
+                assert!((got - want).abs() < 1e-8, "{got} vs {want} at {v}");
+            }
         }
     }
 

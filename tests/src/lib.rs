@@ -38,3 +38,4 @@ pub mod harness;
 pub mod scenes;
 pub mod snapshot;
 stagger_macros::model!("tests/fixtures/models/invariant_calls.pf");
+stagger_macros::model!("tests/fixtures/models/anisotropic.pf");

@@ -173,6 +173,16 @@ fn models_named_like_the_modules_own_types_match_interpreter_bitwise() {
     let _: vec::VecModel<f64, false, true> = vec::VecModel::new(Grid::new(4, 4, 1.0, 1.0));
 }
 
+/// `atan2` of the gradient (the normal's angle) and `atan` with its derivative.
+#[test]
+fn arc_tangents_match_interpreter_bitwise() {
+    let grid = Grid::new(19, 15, 0.5, 0.5);
+    let mut m = anisotropic::Anisotropic::<f64>::new(grid);
+    m.params.eps4 = 0.2;
+    randomize(&mut m, &mut Rng::new(12), &|_| (0.0, 1.0));
+    assert_bitwise(&mut m, anisotropic::SOURCE, 60, 0.01);
+}
+
 #[test]
 fn functions_of_parameters_alone_match_interpreter_bitwise() {
     for s in [0.5, 1.5] {

@@ -313,7 +313,7 @@ impl<'a> Emitter<'a> {
             Node::Call(f, args) => {
                 let a = self.operand(args[0], si, sj, Prec::Atom);
                 let t = match f {
-                    Func::Min | Func::Max => {
+                    Func::Min | Func::Max | Func::Atan2 => {
                         let b = self.value(args[1], si, sj);
                         let m = ident(f.name());
                         quote! { #a.#m(#b) }

@@ -49,6 +49,8 @@ const BUILTIN_FUNCTIONS: &[&str] = &[
     "abs",
     "sin",
     "cos",
+    "atan",
+    "atan2",
     "min",
     "max",
     "step",

@@ -98,8 +98,9 @@ impl<'m> Placer<'m> {
                 Err(d) => {
                     let decl = &self.m.lets[comp.let_index];
                     let d = d.help(format!(
-                        "declare where `{}` lives, e.g. `let {} @ {} = ...`; values half a cell away are averaged, others need avg(...)",
+                        "declare where `{}` lives, e.g. `{} {} @ {} = ...`; values half a cell away are averaged, others need avg(...)",
                         decl.name,
+                        if decl.is_energy { "energy" } else { "let" },
                         decl.name,
                         Location::Cell.keyword()
                     ));

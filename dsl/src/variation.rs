@@ -18,7 +18,7 @@
 //! the minimum. An energy quadratic in the unknown gives a residual linear in it
 //! and a symmetric operator.
 
-use crate::ast::Rank;
+use crate::ast::{Location, Rank};
 use crate::diagnostic::Diagnostic;
 use crate::expr::Node;
 use crate::module::{LetComp, LetDef, Module};
@@ -35,7 +35,7 @@ pub struct Variation<'m> {
     span: Span,
     /// The fluxes made so far (indices into `Module::lets`), one per distinct value.
     pub fluxes: Vec<usize>,
-    by_value: HashMap<SymId, SymId>,
+    by_value: HashMap<(SymId, Option<Location>), SymId>,
 }
 
 impl<'m> Variation<'m> {
@@ -54,17 +54,24 @@ impl<'m> Variation<'m> {
     /// point: the residual's component.
     pub fn of(&mut self, e: SymId, slot: u32) -> Result<SymId, Diagnostic> {
         let one = self.m.arena.num(1.0);
-        self.adjoint(e, one, slot)
+        self.adjoint(e, one, slot, None)
     }
 
     /// What the weight `w` (at `e`'s point) times a variation of `e` contributes
-    /// to the derivative by `slot`.
-    fn adjoint(&mut self, e: SymId, w: SymId, slot: u32) -> Result<SymId, Diagnostic> {
+    /// to the derivative by `slot`; `demand` is where `e` is computed, if a
+    /// `let` declared at a location holds it (see [`Variation::operators`]).
+    fn adjoint(
+        &mut self,
+        e: SymId,
+        w: SymId,
+        slot: u32,
+        demand: Option<Location>,
+    ) -> Result<SymId, Diagnostic> {
         let lets = self.m.let_values();
         let pointwise = Differentiator::through_differences(&mut self.m.arena, &lets)
             .diff(e, Var::Slot(slot))?;
         let mut total = self.m.arena.mul(w, pointwise);
-        for group in self.operators(e, slot) {
+        for (at, group) in self.operators(e, slot, demand) {
             let Node::Leaf(SymLeaf::Spatial(op, inner)) = self.m.arena.node(group[0]).clone()
             else {
                 unreachable!("operators() returns spatial operator nodes")
@@ -80,7 +87,7 @@ impl<'m> Variation<'m> {
             if self.m.arena.is_num(weight, 0.0) {
                 continue;
             }
-            let flux = self.flux(group[0], weight);
+            let flux = self.flux(group[0], weight, at);
             let arena = &mut self.m.arena;
             let back = match op {
                 Spatial::Diff(_) => {
@@ -89,7 +96,14 @@ impl<'m> Variation<'m> {
                 }
                 Spatial::Avg | Spatial::Lap5 | Spatial::Lap9 => sym::spatial(arena, op, flux),
             };
-            let part = self.adjoint(inner, back, slot)?;
+            // Where the operand is computed: half a cell from the operator along
+            // a difference's axis, where it is for a Laplacian, anywhere for an average.
+            let inner_at = match op {
+                Spatial::Diff(axis) => at.map(|l| l.toggled(axis as usize)),
+                Spatial::Lap5 | Spatial::Lap9 => at,
+                Spatial::Avg => None,
+            };
+            let part = self.adjoint(inner, back, slot, inner_at)?;
             total = self.m.arena.add(total, part);
         }
         Ok(total)
@@ -97,43 +111,63 @@ impl<'m> Variation<'m> {
 
     /// The operator nodes `e` reads (through `let`s and functions, not inside
     /// other operators) whose operand depends on `slot`, in the order first met,
-    /// those written alike in one group (the arena keeps leaves written at two
-    /// places apart, for their spans: `dot(grad(a), grad(a))` reads `ddx(a)` twice).
-    fn operators(&mut self, e: SymId, slot: u32) -> Vec<Vec<SymId>> {
+    /// each with where it is computed, and those written alike and computed at
+    /// one place in one group (the arena keeps leaves written at two places
+    /// apart, for their spans: `dot(grad(a), grad(a))` reads `ddx(a)` twice).
+    ///
+    /// An operator inside a `let` declared at a location (`let G @ cell =
+    /// ddx(c)^2`) is computed there, the placement demanding it there (a
+    /// difference along x at a cell is then the wide one, between averages);
+    /// its flux is computed there too, so that the flux comes back through the
+    /// same averages. Elsewhere (the energy itself, a `let` without a location,
+    /// a function) an operator is computed where it lies.
+    fn operators(
+        &mut self,
+        e: SymId,
+        slot: u32,
+        demand: Option<Location>,
+    ) -> Vec<(Option<Location>, Vec<SymId>)> {
         let lets = self.m.let_values();
-        let mut found: Vec<Vec<SymId>> = Vec::new();
-        let mut written: HashMap<String, usize> = HashMap::new();
+        let mut found: Vec<(Option<Location>, Vec<SymId>)> = Vec::new();
+        let mut written: HashMap<(String, Option<Location>), usize> = HashMap::new();
         let mut seen = HashSet::new();
-        let mut stack = vec![e];
-        while let Some(id) = stack.pop() {
-            if !seen.insert(id) {
+        let mut stack = vec![(e, demand)];
+        while let Some((id, at)) = stack.pop() {
+            if !seen.insert((id, at)) {
                 continue;
             }
             match self.m.arena.node(id).clone() {
                 Node::Leaf(SymLeaf::Spatial(_, inner)) => {
                     let mut dd = Differentiator::new(&mut self.m.arena, &lets);
                     if dd.depends(inner, Var::Slot(slot)) {
-                        let text = self.m.display(id);
-                        match written.get(&text) {
-                            Some(&k) => found[k].push(id),
+                        let key = (self.m.display(id), at);
+                        match written.get(&key) {
+                            Some(&k) => found[k].1.push(id),
                             None => {
-                                written.insert(text, found.len());
-                                found.push(vec![id]);
+                                written.insert(key, found.len());
+                                found.push((at, vec![id]));
                             }
                         }
                     }
                 }
-                Node::Leaf(SymLeaf::Let(c)) => stack.push(lets[c as usize]),
-                node => stack.extend(node.children().into_iter().rev()),
+                Node::Leaf(SymLeaf::Let(c)) => {
+                    let comp = &self.m.let_comps[c as usize];
+                    let declared = self.m.lets[comp.let_index].location;
+                    stack.push((lets[c as usize], declared));
+                }
+                Node::Leaf(SymLeaf::Apply { value, .. }) => stack.push((value, None)),
+                Node::Call(_, args) => stack.extend(args.into_iter().rev().map(|a| (a, None))),
+                node => stack.extend(node.children().into_iter().rev().map(|c| (c, at))),
             }
         }
         found
     }
 
     /// The leaf of the flux `let` with value `weight`, the derivative of the
-    /// energy by the operator node `by`; made on first use.
-    fn flux(&mut self, by: SymId, weight: SymId) -> SymId {
-        if let Some(&leaf) = self.by_value.get(&weight) {
+    /// energy by the operator node `by`, computed `at` a location or where its
+    /// operands live; made on first use.
+    fn flux(&mut self, by: SymId, weight: SymId, at: Option<Location>) -> SymId {
+        if let Some(&leaf) = self.by_value.get(&(weight, at)) {
             return leaf;
         }
         let name = format!("d{}/d({})", self.energy, self.m.display(by));
@@ -152,7 +186,7 @@ impl<'m> Variation<'m> {
         self.m.lets.push(LetDef {
             name,
             rank: Rank::Scalar,
-            location: None,
+            location: at,
             location_span: None,
             is_energy: false,
             is_flux: true,
@@ -160,7 +194,7 @@ impl<'m> Variation<'m> {
             comps: vec![c],
         });
         self.fluxes.push(let_index);
-        self.by_value.insert(weight, leaf);
+        self.by_value.insert((weight, at), leaf);
         leaf
     }
 }

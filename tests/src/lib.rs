@@ -24,6 +24,7 @@ stagger_macros::model!("tests/fixtures/models/stressed_plate.pf");
 stagger_macros::model!("tests/fixtures/models/ring_chains.pf");
 stagger_macros::model!("tests/fixtures/models/elastic_plate.pf");
 stagger_macros::model!("tests/fixtures/models/elastic_plate_energy.pf");
+stagger_macros::model!("tests/fixtures/models/gradient_energy.pf");
 stagger_macros::model!("models/fracture_static.pf");
 stagger_macros::model!("tests/fixtures/models/poisson.pf");
 stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");

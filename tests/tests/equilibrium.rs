@@ -11,7 +11,9 @@ use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning,
 use stagger_runtime::solve::{Failure, Settings};
 use stagger_runtime::{FreeSides, Grid, Model};
 use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
-use stagger_tests::{elastic_plate, elastic_plate_energy, fracture_static, poisson};
+use stagger_tests::{
+    elastic_plate, elastic_plate_energy, fracture_static, gradient_energy, poisson,
+};
 use std::f64::consts::PI;
 
 /// Rules for every slot: `u` by `u_rule`, the inputs copied outward.
@@ -259,6 +261,89 @@ fn the_minimum_of_the_plate_energy_is_its_equilibrium() {
         assert!(gap <= 1e-9, "n = {n}: the two forms differ by {gap:e}");
         assert!((e_energy / e_balance - 1.0).abs() <= 1e-6);
     }
+}
+
+/// The residual of `minimize E over u` against the derivative of the summed
+/// energy itself, by central differences of the sum, at a few points of a random
+/// state on periodic sides: `energy` names the model's `energy` (its sum is the
+/// minimised energy; the models here have no other term). The caller sets the
+/// state.
+fn assert_first_variation(model: &mut dyn Model<f64>, energy: &str) {
+    let grid = *model.grid();
+    let k_energy = model
+        .info()
+        .derived
+        .iter()
+        .position(|d| d.name == energy)
+        .unwrap();
+    let bcs = periodic(model);
+    let unknown = model.info().solves[0].slots.to_vec();
+    let mut residual = model.solve_kernels(0).unwrap().residual;
+    for (k, v) in model.params().into_iter().enumerate() {
+        residual.set_param(k, v);
+    }
+    let total = |m: &mut dyn Model<f64>| {
+        bcs.apply(m);
+        m.derived(k_energy, 0.0).sum()
+    };
+    let mut checked = 0;
+    for &s in &unknown {
+        for k in 0..model.info().slots.len() {
+            if let (Some(a), Some(b)) = (model.slot(k), residual.slot_mut(k)) {
+                b.array_mut().assign(a.array());
+            }
+        }
+        bcs.apply(&mut *residual);
+        residual.step(0.0, 0.0);
+        for (i, j) in [
+            (3, 2),
+            (5, 5),
+            (0, 0),
+            (grid.nx as isize - 1, 5),
+            (7, grid.ny as isize - 1),
+        ] {
+            let r = residual.slot(s).unwrap().get(i, j);
+            let h = 1e-3;
+            let v0 = model.slot(s).unwrap().get(i, j);
+            model.slot_mut(s).unwrap().set(i, j, v0 + h);
+            let up = total(model);
+            model.slot_mut(s).unwrap().set(i, j, v0 - h);
+            let down = total(model);
+            model.slot_mut(s).unwrap().set(i, j, v0);
+            let dual = (up - down) / (2.0 * h);
+            // A quadratic energy: central differences are exact but for the
+            // round-off of sums of O(1) values over the grid, divided by h.
+            assert!(
+                (r - dual).abs() <= 1e-8 * dual.abs().max(1.0),
+                "slot {s} at ({i}, {j}): residual {r}, derivative of the energy {dual}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4);
+}
+
+/// The first variation is the derivative of the energy as the model computes
+/// it: with the energy where its terms lie (the plate's strain at the cells of
+/// a vertex field) and with an energy declared at the cells, whose gradient
+/// there is the wide difference (its fluxes are computed at the cells too, so
+/// they come back through the same averages).
+#[test]
+fn the_first_variation_is_the_derivative_of_the_summed_energy() {
+    let grid = Grid::new(12, 10, 0.3, 0.25);
+    let mut plate = elastic_plate_energy::ElasticPlateEnergy::<f64>::new(grid);
+    plate.params.lambda = 1.3;
+    plate.params.mu = 0.7;
+    // No body force: the minimised energy is the sum of W alone.
+    randomize(&mut plate, &mut Rng::new(5), &|_| (-1.0, 1.0));
+    for s in ["b.x", "b.y"] {
+        plate.field_mut(s).unwrap().array_mut().fill(0.0);
+    }
+    assert_first_variation(&mut plate, "W");
+    let mut gradient = gradient_energy::GradientEnergy::<f64>::new(grid);
+    gradient.params.D = 0.8;
+    randomize(&mut gradient, &mut Rng::new(6), &|_| (-1.0, 1.0));
+    assert_first_variation(&mut gradient, "E");
 }
 
 /// The iterations of a Poisson solve (`tests/fixtures/models/poisson.pf`, cells,

@@ -8,17 +8,39 @@ impl Expander<'_> {
     /// rate: `e` recorded, a marker in its place (one per component); anywhere
     /// else an error.
     fn implicit_term(&mut self, v: &Value, span: Span, theta: f64) -> Result<Value, ()> {
-        let Some(terms) = self.implicit.as_mut() else {
+        let (name, scheme) = if theta == 1.0 {
+            ("implicit", "backward Euler")
+        } else {
+            ("crank_nicolson", "Crank-Nicolson")
+        };
+        if self.implicit.is_none() {
             let d = Diagnostic::new(
                 ErrorKind::Invalid,
                 span,
-                "`implicit(...)` marks a term of an update's rate, stepped by backward Euler",
+                format!("`{name}(...)` marks a term of an update's rate, stepped by {scheme}"),
             )
             .label("not in the right-hand side of an `update`")
-            .help("write it in `update x' = ... + implicit(L(x))`; a `solve`, a `let` or a function has no time step");
+            .help(format!("write it in `update x' = ... + {name}(L(x))`; a `solve`, a `let` or a function has no time step"));
             self.error(d);
             return Err(());
-        };
+        }
+        let nested = self
+            .module
+            .any_leaf(&v.comps, |l| matches!(l, SymLeaf::Arg(k) if *k >= IMPLICIT));
+        if nested {
+            let d = Diagnostic::new(
+                ErrorKind::Invalid,
+                span,
+                format!("`{name}(...)` holds another implicit term"),
+            )
+            .label("an implicit term inside an implicit term")
+            .help(
+                "mark each term once: `implicit(a) + crank_nicolson(b)`, not one inside the other",
+            );
+            self.error(d);
+            return Err(());
+        }
+        let terms = self.implicit.as_mut().expect("checked above");
         let mut comps = Vec::new();
         for &c in &v.comps {
             let k = terms.len() as u32;

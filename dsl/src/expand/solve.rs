@@ -56,9 +56,9 @@ impl Expander<'_> {
             let d = Diagnostic::new(
                 ErrorKind::Duplicate,
                 s.target.span,
-                format!("`{}` has two `solve` statements", field.name),
+                format!("`{}` has two `solve` or `minimize` statements", field.name),
             )
-            .label("second solve")
+            .label("the second")
             .note(*prev, "first solve here");
             self.error(d);
             return;
@@ -149,7 +149,17 @@ impl Expander<'_> {
                 let d = Diagnostic::new(
                     ErrorKind::Invalid,
                     s.equation_span,
-                    if n == 1 || none {
+                    if minimum && (n == 1 || none) {
+                        format!(
+                            "the energy has no part quadratic in `{}`: nothing determines its minimum",
+                            field.name
+                        )
+                    } else if minimum {
+                        format!(
+                            "the energy has no part quadratic in component `{slot}` of `{}`: nothing determines its minimum",
+                            field.name
+                        )
+                    } else if n == 1 || none {
                         format!(
                             "the {what} does not involve `{}`: nothing determines it",
                             field.name
@@ -164,7 +174,7 @@ impl Expander<'_> {
                 .label("nothing here restores the field")
                 .help(if minimum {
                     format!(
-                        "the energy must read `{}` and be bounded below in it, e.g. `minimize psi over {}` with `psi` an elastic energy of its strain",
+                        "the energy must be quadratic in `{}` and bounded below, e.g. `minimize psi over {}` with `psi` an elastic energy of its strain",
                         field.name, field.name
                     )
                 } else {
@@ -322,14 +332,14 @@ impl Expander<'_> {
             || !constraints.is_empty()
         {
             let why = if field.role != Role::FirstOrder {
-                "an implicit term needs a first-order field (`x' = ...`)"
+                "an implicit or Crank-Nicolson term needs a first-order field (`x' = ...`)"
             } else if integrator != Integrator::ForwardEuler {
                 "the explicit part of an update with implicit terms is stepped by forward Euler"
             } else {
                 "an update with implicit terms takes no `clamp`, `irreversible` or `hold` yet (the solve after the step would undo them)"
             };
             let d = Diagnostic::new(ErrorKind::Invalid, u.target_span, why.to_string())
-                .label("an update with `implicit(...)` terms")
+                .label("an update with `implicit(...)` or `crank_nicolson(...)` terms")
                 .note(u.expr.span, "the rate");
             self.error(d);
             return None;

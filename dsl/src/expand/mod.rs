@@ -21,6 +21,7 @@ mod call;
 mod declare;
 mod derivative;
 mod expr;
+mod finite;
 mod names;
 mod solve;
 mod update;
@@ -116,6 +117,9 @@ pub fn expand(model: &ast::Model, file: SourceFile) -> Result<Module, Vec<Diagno
     let mut ex = Expander::new(model, file);
     ex.declare();
     ex.expand_all();
+    if ex.errors.is_empty() {
+        ex.check_finite_constants();
+    }
     if ex.errors.is_empty() {
         Ok(ex.module)
     } else {

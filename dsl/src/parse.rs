@@ -226,6 +226,9 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
             let (s, t) = one(a.max_position);
             let d = Diagnostic::new(ErrorKind::Syntax, Span::new(s, t), "syntax error")
                 .label(format!("expected {}", join_or(&tokens)));
+            if let Some(help) = prime_help(text, s, &tokens) {
+                return d.help(help);
+            }
             return match statement_help(s) {
                 Some(help) => d.help(help),
                 None => d,
@@ -250,6 +253,9 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
         format!("expected {}", join_or(&expected))
     };
     let d = Diagnostic::new(ErrorKind::Syntax, Span::new(start, end), "syntax error").label(label);
+    if let Some(help) = prime_help(text, start, &expected) {
+        return d.help(help);
+    }
     let d = match text.get(start..).and_then(|r| r.chars().next()) {
         Some(c) if !c.is_ascii() => d.help(format!(
             "`{c}` (U+{:04X}) is not part of the language: model files are plain ASCII outside comments and doc strings",
@@ -266,6 +272,31 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
     match unclosed_paren(&text[..start.min(text.len())]).filter(|&p| !closed_later(text, p)) {
         Some(p) => d.note(Span::new(p, p + 1), "this `(` is not closed"),
         None => d,
+    }
+}
+
+/// The help where a prime is missing or out of place: `update u = ...` (an
+/// update's left side is a rate) and `u' / 2` on a right-hand side (a prime
+/// after a name is a model function's derivative, `g'(phi)`, and takes its
+/// argument next).
+fn prime_help(text: &str, at: usize, expected: &[String]) -> Option<&'static str> {
+    let before = &text[..at.min(text.len())];
+    let line = before.rsplit('\n').next().unwrap_or("").trim_start();
+    match expected {
+        [only] if only == "`'`" && line.starts_with("update") => Some(
+            "an update's left side is the field's rate, `update u' = ...` (`u''` for a second-order field); a field without a time derivative is declared `equilibrium` and given by `solve ... for u` or `minimize E over u`",
+        ),
+        [only]
+            if only == "`(`"
+                && line.starts_with("update")
+                && line.contains('=')
+                && before.ends_with('\'') =>
+        {
+            Some(
+                "a prime after a name is the derivative of a model function, `g'(phi)`, and takes its argument next; a field's rate cannot be read on a right-hand side",
+            )
+        }
+        _ => None,
     }
 }
 

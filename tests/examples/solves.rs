@@ -13,10 +13,11 @@
 //! is run up to 256^2 only (its iterations grow about fourfold per refinement:
 //! the hourglass modes of the staggered strain are beyond its coarse grids).
 
-use stagger_runtime::boundary::{Boundaries, Plane, Rule};
+use stagger_runtime::boundary::{Boundaries, Rule};
 use stagger_runtime::solve::Settings;
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning, Trouble};
 use stagger_runtime::{Grid, Model};
+use stagger_tests::harness::{ODD_MIRROR, rules_for};
 use stagger_tests::{elastic_plate, fracture, poisson};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -54,22 +55,7 @@ fn poisson_model(n: usize) -> (Box<dyn Model<f64>>, Boundaries) {
             * (PI * y).sin()
             * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
     });
-    let odd = Rule::Mirror {
-        odd: true,
-        plane: Plane::Vertex,
-    };
-    let rules = m
-        .info()
-        .slots
-        .iter()
-        .map(|s| {
-            if s.field == "c" {
-                [odd; 4]
-            } else {
-                [Rule::Copy; 4]
-            }
-        })
-        .collect();
+    let rules = rules_for(&*m, "c", ODD_MIRROR);
     let mut bcs = Boundaries::new(rules);
     bcs.capture(&*m);
     bcs.apply(&mut *m);

@@ -176,6 +176,30 @@ impl Reference {
     }
 }
 
+/// `rule` on every side of the slots of `field`, the other slots (inputs)
+/// copied outward.
+pub fn rules_for(model: &dyn Model<f64>, field: &str, rule: Rule) -> Vec<[Rule; 4]> {
+    model
+        .info()
+        .slots
+        .iter()
+        .map(|s| {
+            if s.field == field {
+                [rule; 4]
+            } else {
+                [Rule::Copy; 4]
+            }
+        })
+        .collect()
+}
+
+/// The odd mirror about the boundary line through the vertices: zero on the
+/// sides for a field on cells.
+pub const ODD_MIRROR: Rule = Rule::Mirror {
+    odd: true,
+    plane: boundary::Plane::Vertex,
+};
+
 /// Periodic on every side of every slot.
 pub fn periodic(model: &dyn Model<f64>) -> Boundaries {
     Boundaries::uniform(model.info().slots.len(), Rule::Periodic)

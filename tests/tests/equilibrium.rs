@@ -10,7 +10,9 @@ use stagger_runtime::boundary::{Boundaries, Rule};
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options, Preconditioning, Trouble};
 use stagger_runtime::solve::{Failure, Settings};
 use stagger_runtime::{FreeSides, Grid, Model};
-use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
+use stagger_tests::harness::{
+    ODD_MIRROR, Reference, Rng, max_diff, periodic, randomize, rules_for,
+};
 use stagger_tests::{
     elastic_plate, elastic_plate_energy, fracture_static, gradient_energy, poisson,
 };
@@ -18,18 +20,7 @@ use std::f64::consts::PI;
 
 /// Rules for every slot: `u` by `u_rule`, the inputs copied outward.
 fn rules(model: &dyn Model<f64>, u_rule: Rule) -> Vec<[Rule; 4]> {
-    model
-        .info()
-        .slots
-        .iter()
-        .map(|s| {
-            if s.field == "u" {
-                [u_rule; 4]
-            } else {
-                [Rule::Copy; 4]
-            }
-        })
-        .collect()
+    rules_for(model, "u", u_rule)
 }
 
 fn options(tolerance: f64) -> Options {
@@ -360,23 +351,7 @@ fn poisson_solve(n: usize, options: &Options) -> (f64, usize) {
             * (PI * y).sin()
             * ((2.0 * PI * PI - 1.0) * (PI * x).sin() - 2.0 * PI * (PI * x).cos())
     });
-    let mirror = Rule::Mirror {
-        odd: true,
-        plane: stagger_runtime::boundary::Plane::Vertex,
-    };
-    let rules = m
-        .info()
-        .slots
-        .iter()
-        .map(|s| {
-            if s.field == "c" {
-                [mirror; 4]
-            } else {
-                [Rule::Copy; 4]
-            }
-        })
-        .collect();
-    let mut bcs = Boundaries::new(rules);
+    let mut bcs = Boundaries::new(rules_for(&m, "c", ODD_MIRROR));
     bcs.capture(&m);
     bcs.apply(&mut m);
     let mut eq = Equilibrium::new(&m, 0).unwrap();

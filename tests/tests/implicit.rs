@@ -2,11 +2,13 @@
 //! step): the kernels against the interpreter, the time order of backward Euler on
 //! a diffusion, and Cahn-Hilliard at a hundred times its explicit limit.
 
-use stagger_runtime::boundary::{Boundaries, Plane, Rule};
+use stagger_runtime::boundary::Boundaries;
 use stagger_runtime::solve::Settings;
 use stagger_runtime::solve::equilibrium::{Equilibrium, Options};
 use stagger_runtime::{Grid, Location, Model};
-use stagger_tests::harness::{Reference, Rng, max_diff, periodic, randomize};
+use stagger_tests::harness::{
+    ODD_MIRROR, Reference, Rng, max_diff, periodic, randomize, rules_for,
+};
 use stagger_tests::{cahn_hilliard, coarsening, crank_nicolson_diffusion, implicit_diffusion};
 use std::f64::consts::PI;
 
@@ -113,22 +115,7 @@ fn error_at(
     m.field_mut("c")
         .unwrap()
         .fill_with(&grid, |x, y| (PI * x).sin() * (PI * y).sin());
-    let odd = Rule::Mirror {
-        odd: true,
-        plane: Plane::Vertex,
-    };
-    let rules = m
-        .info()
-        .slots
-        .iter()
-        .map(|s| {
-            if s.field == "c" {
-                [odd; 4]
-            } else {
-                [Rule::Copy; 4]
-            }
-        })
-        .collect();
+    let rules = rules_for(&*m, "c", ODD_MIRROR);
     let bcs = Boundaries::new(rules);
     let mut eq = Equilibrium::new(&*m, 0).unwrap();
     let (t_end, dt) = (0.05, 0.05 / steps as f64);

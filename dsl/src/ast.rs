@@ -87,6 +87,8 @@ pub enum Item {
     Param {
         /// The parameter's name.
         name: Ident,
+        /// `param NAME[N]`: a family of N parameters with one default.
+        count: Option<IndexArg>,
         /// Its default, a constant expression.
         default: Expr,
         /// The doc string, without its quotes.
@@ -127,6 +129,8 @@ pub enum Item {
 pub struct FieldDecl {
     /// The field's name.
     pub name: Ident,
+    /// `field NAME[N]`: a family of N fields (see [`crate::family`]).
+    pub count: Option<IndexArg>,
     /// Its rank, which fixes the number of components.
     pub rank: Rank,
     /// Where on the staggered grid it lives.
@@ -153,6 +157,8 @@ pub struct FieldDecl {
 pub struct InputDecl {
     /// The input's name.
     pub name: Ident,
+    /// `input NAME[N]`: a family of N inputs.
+    pub count: Option<IndexArg>,
     /// Its rank, which fixes the number of components.
     pub rank: Rank,
     /// Where on the staggered grid it lives.
@@ -173,6 +179,8 @@ pub struct InputDecl {
 pub struct LetDecl {
     /// The value's name.
     pub name: Ident,
+    /// `let NAME[i] = ...`: one value per member, `i` its index.
+    pub index: Option<Ident>,
     /// The location written with `@`, and where it was written; `None` when the
     /// value lives where its operands do.
     pub location: Option<(Location, Span)>,
@@ -203,6 +211,8 @@ pub struct FnDecl {
 pub struct UpdateDecl {
     /// The field the update advances.
     pub target: Ident,
+    /// `update eta[i]' = ...`: one update per member of the family `eta`.
+    pub index: Option<Ident>,
     /// Number of primes: 1 for `phi' = ...`, 2 for `u'' = ...`.
     pub order: u32,
     /// The target with its primes.
@@ -273,6 +283,48 @@ pub struct Constraint {
     pub span: Span,
 }
 
+/// The size of a family (`[3]`, `[p]` with `p` a `const`), or the member an
+/// expression reads (`[2]`, `[i]` with `i` a bound index).
+#[derive(Clone, Debug, PartialEq)]
+pub enum IndexArg {
+    /// A whole number, with where it was written.
+    Number(u32, Span),
+    /// A name: a `const` (a size) or an index (a member).
+    Name(Ident),
+}
+
+impl IndexArg {
+    /// Where the number or name was written.
+    pub fn span(&self) -> Span {
+        match self {
+            IndexArg::Number(_, s) => *s,
+            IndexArg::Name(n) => n.span,
+        }
+    }
+}
+
+/// How a sum's index relates to another index: `j != i`, `j < i`, `j > i`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IndexCmp {
+    /// `!=`
+    Ne,
+    /// `<`
+    Lt,
+    /// `>`
+    Gt,
+}
+
+impl IndexCmp {
+    /// Whether member `j` is summed when the other index is `i`.
+    pub fn holds(self, j: u32, i: u32) -> bool {
+        match self {
+            IndexCmp::Ne => j != i,
+            IndexCmp::Lt => j < i,
+            IndexCmp::Gt => j > i,
+        }
+    }
+}
+
 /// A binary arithmetic operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BinOp {
@@ -307,9 +359,10 @@ impl Expr {
             match &e.kind {
                 ExprKind::Number(_) | ExprKind::Name(_) => {}
                 ExprKind::Component(a, _) | ExprKind::Neg(a) => stack.push((a, d + 1)),
-                ExprKind::Derivative { of, .. } | ExprKind::Variation { of, .. } => {
-                    stack.push((of, d + 1))
-                }
+                ExprKind::Derivative { of, .. }
+                | ExprKind::Variation { of, .. }
+                | ExprKind::Sum { body: of, .. } => stack.push((of, d + 1)),
+                ExprKind::Indexed { .. } => {}
                 ExprKind::Binary(_, a, b) | ExprKind::Pow(a, b) => {
                     stack.push((a, d + 1));
                     stack.push((b, d + 1));
@@ -385,6 +438,8 @@ pub enum ExprKind {
         of: Box<Expr>,
         /// The named value it is differentiated by.
         wrt: Ident,
+        /// `d(f)/d(eta[i])`: the member of the family `wrt`.
+        wrt_index: Option<IndexArg>,
     },
     /// The variational derivative `delta(of)/delta(wrt)`: the derivative of the
     /// energy density `of`, summed over the grid, by the field `wrt` at a point.
@@ -393,6 +448,26 @@ pub enum ExprKind {
         of: Box<Expr>,
         /// The field it is varied by.
         wrt: Ident,
+        /// `delta(F)/delta(eta[i])`: the member of the family `wrt`.
+        wrt_index: Option<IndexArg>,
+    },
+    /// `eta[i]` or `eta[2]`: a member of a family.
+    Indexed {
+        /// The family's name.
+        name: Ident,
+        /// The member: a bound index or a number.
+        index: IndexArg,
+    },
+    /// `sum(j, body)`, `sum(j != i, body)`, `sum(j > i, body)`: the body summed
+    /// over the members of the families it indexes by `j`.
+    Sum {
+        /// The index the sum binds.
+        index: Ident,
+        /// `j != i`, `j < i` or `j > i`: only the members so related to the
+        /// value of another bound index.
+        only: Option<(IndexCmp, Ident)>,
+        /// The summand.
+        body: Box<Expr>,
     },
     /// `if s then A else B`; without `else` the value is 0.
     If {

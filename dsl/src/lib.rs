@@ -1,7 +1,8 @@
 //! The stagger model language: a model file in, Rust kernels out.
 //!
 //! The pipeline, one module per stage:
-//! [`parse`] (pest grammar to [`ast`]) -> [`expand`] (names, ranks, symbolic
+//! [`parse`] (pest grammar to [`ast`]) -> [`family`] (indexed families unrolled)
+//! -> [`expand`] (names, ranks, symbolic
 //! expansion into [`module::Module`], with [`sym`] derivatives) -> [`place`]
 //! (locations and staggered averaging into the [`stencil`] IR) -> [`schedule`]
 //! (row buffers, stages, halo) -> [`codegen`] (Rust tokens). [`interp`] evaluates the
@@ -12,6 +13,7 @@ pub mod ast;
 pub mod diagnostic;
 pub mod expand;
 pub mod expr;
+pub mod family;
 pub mod linear;
 pub mod module;
 pub mod parse;

@@ -286,14 +286,21 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
     // fails at a literal (`param D 1`, missing `=`) then points at the statement's
     // start. The detailed attempts know the furthest position of any token: where
     // the text really stops making sense, and what would have fitted there.
+    // The brackets of a family (`param D[3] = 1`, `update eta[i]' = ...`) are
+    // optional wherever they may stand: what was missing is what comes after them.
+    let brackets = |r: &Rule| matches!(r, Rule::family_size | Rule::index_binder);
+    let only_brackets = matches!(&e.variant,
+        pest::error::ErrorVariant::ParsingError { positives, .. }
+            if !positives.is_empty() && positives.iter().all(brackets));
     if let Some(a) = e.parse_attempts()
-        && a.max_position > start
+        && (a.max_position > start || only_brackets)
     {
         let mut tokens: Vec<String> = a
             .expected_tokens()
             .iter()
             .map(|t| t.to_string())
             .filter(|t| PUNCTUATION.contains(&t.as_str()))
+            .filter(|t| !(only_brackets && t == "["))
             .map(|t| format!("`{t}`"))
             .collect();
         tokens.sort();
@@ -313,8 +320,10 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
     }
     let expected = match &e.variant {
         pest::error::ErrorVariant::ParsingError { positives, .. } => {
+            let others = positives.iter().any(|r| !brackets(r));
             let mut names: Vec<String> = positives
                 .iter()
+                .filter(|r| !(others && brackets(r)))
                 .map(|r| rule_name(*r).to_string())
                 .collect();
             names.sort();
@@ -600,6 +609,10 @@ fn rule_name(rule: Rule) -> &'static str {
         | Rule::kw_hold
         | Rule::kw_traction => "a clause (by, clamp, irreversible, hold, traction)",
         Rule::component_name => "a component (x, y, xx, xy, yx, yy)",
+        Rule::family_size => "`[N]` (a family of N)",
+        Rule::index_binder => "`[i]` (one per member)",
+        Rule::index_arg => "an index or a whole number",
+        Rule::index_cmp => "`!=`, `<` or `>`",
         Rule::grid_decl
         | Rule::param_decl
         | Rule::const_decl
@@ -636,6 +649,40 @@ fn ident(pair: Pair<Rule>) -> Ident {
         name: pair.as_str().to_string(),
         span: span(&pair),
     }
+}
+
+/// A family's size `[N]` or a member's index `[i]`: a whole number or a name.
+fn index_arg(pair: Pair<Rule>) -> IndexArg {
+    let inner = pair
+        .into_inner()
+        .next()
+        .expect("grammar: brackets hold a number or a name");
+    match inner.as_rule() {
+        Rule::ident => IndexArg::Name(ident(inner)),
+        Rule::index_arg => index_arg(inner),
+        // Too many digits for a u32: a size or member no family has.
+        _ => IndexArg::Number(inner.as_str().parse().unwrap_or(u32::MAX), span(&inner)),
+    }
+}
+
+/// The index name of `[i]` after a `let`'s name or an update's target.
+fn binder(pair: Pair<Rule>) -> Ident {
+    ident(
+        pair.into_inner()
+            .next()
+            .expect("grammar: an index binder names its index"),
+    )
+}
+
+/// `eta` or `eta[i]` (an `indexed`): the name and the member, if any.
+fn member(pair: Pair<Rule>) -> (Ident, Option<IndexArg>) {
+    if pair.as_rule() == Rule::ident {
+        return (ident(pair), None);
+    }
+    let mut parts = pair.into_inner();
+    let name = ident(parts.next().expect("grammar: an indexed name"));
+    let index = parts.next().map(index_arg);
+    (name, index)
 }
 
 fn doc_text(pair: Pair<Rule>) -> String {
@@ -747,11 +794,16 @@ fn item(pair: Pair<Rule>) -> Item {
         }
         Rule::param_decl | Rule::const_decl => {
             let name = ident(parts.next().unwrap());
+            let mut parts = parts.peekable();
+            let count = parts
+                .next_if(|p| p.as_rule() == Rule::family_size)
+                .map(index_arg);
             let value = expr(parts.next().unwrap());
             let doc = parts.next().map(doc_text);
             if rule == Rule::param_decl {
                 Item::Param {
                     name,
+                    count,
                     default: value,
                     doc,
                 }
@@ -766,6 +818,10 @@ fn item(pair: Pair<Rule>) -> Item {
         }
         Rule::field_decl => {
             let name = ident(parts.next().unwrap());
+            let mut parts = parts.peekable();
+            let count = parts
+                .next_if(|p| p.as_rule() == Rule::family_size)
+                .map(index_arg);
             let rank = rank(parts.next().unwrap());
             let (location, _) = at_location(parts.next().unwrap());
             let order_pair = parts.next().unwrap();
@@ -782,6 +838,7 @@ fn item(pair: Pair<Rule>) -> Item {
             };
             let mut decl = FieldDecl {
                 name,
+                count,
                 rank,
                 location,
                 order,
@@ -803,10 +860,15 @@ fn item(pair: Pair<Rule>) -> Item {
         }
         Rule::input_decl => {
             let name = ident(parts.next().unwrap());
+            let mut parts = parts.peekable();
+            let count = parts
+                .next_if(|p| p.as_rule() == Rule::family_size)
+                .map(index_arg);
             let rank = rank(parts.next().unwrap());
             let (location, _) = at_location(parts.next().unwrap());
             let mut decl = InputDecl {
                 name,
+                count,
                 rank,
                 location,
                 noise: false,
@@ -826,10 +888,12 @@ fn item(pair: Pair<Rule>) -> Item {
         }
         Rule::let_decl | Rule::energy_decl => {
             let name = ident(parts.next().unwrap());
+            let mut index = None;
             let mut location = None;
             let mut value = None;
             for p in parts {
                 match p.as_rule() {
+                    Rule::index_binder => index = Some(binder(p)),
                     Rule::at_location => location = Some(at_location(p)),
                     Rule::expr => value = Some(expr(p)),
                     _ => {}
@@ -837,6 +901,7 @@ fn item(pair: Pair<Rule>) -> Item {
             }
             Item::Let(LetDecl {
                 name,
+                index,
                 location,
                 expr: value.unwrap(),
                 is_energy: rule == Rule::energy_decl,
@@ -866,10 +931,13 @@ fn item(pair: Pair<Rule>) -> Item {
             let target_span = span(&target_pair);
             let mut t = target_pair.into_inner();
             let target = ident(t.next().unwrap());
+            let mut t = t.peekable();
+            let index = t.next_if(|p| p.as_rule() == Rule::index_binder).map(binder);
             let order = t.next().map_or(0, |p| p.as_str().len() as u32);
             let value = expr(parts.next().unwrap());
             let mut decl = UpdateDecl {
                 target,
+                index,
                 order,
                 target_span,
                 expr: value,
@@ -1065,21 +1133,52 @@ fn expr(pair: Pair<Rule>) -> Expr {
                 span: sp,
             }
         }
-        Rule::derivative => {
+        Rule::derivative | Rule::variation => {
+            let rule = pair.as_rule();
             let mut parts = pair.into_inner();
             let of = Box::new(expr(parts.next().unwrap()));
-            let wrt = ident(parts.next().unwrap());
+            let (wrt, wrt_index) = member(parts.next().unwrap());
+            let kind = if rule == Rule::derivative {
+                ExprKind::Derivative { of, wrt, wrt_index }
+            } else {
+                ExprKind::Variation { of, wrt, wrt_index }
+            };
+            Expr { kind, span: sp }
+        }
+        Rule::indexed => {
+            let (name, index) = member(pair);
             Expr {
-                kind: ExprKind::Derivative { of, wrt },
+                kind: ExprKind::Indexed {
+                    name,
+                    index: index.expect("grammar: an indexed name has an index"),
+                },
                 span: sp,
             }
         }
-        Rule::variation => {
+        Rule::sum_over => {
             let mut parts = pair.into_inner();
-            let of = Box::new(expr(parts.next().unwrap()));
-            let wrt = ident(parts.next().unwrap());
+            let index = ident(parts.next().unwrap());
+            let mut only = None;
+            let mut body = None;
+            while let Some(p) = parts.next() {
+                match p.as_rule() {
+                    Rule::index_cmp => {
+                        let cmp = match p.as_str() {
+                            "!=" => IndexCmp::Ne,
+                            "<" => IndexCmp::Lt,
+                            _ => IndexCmp::Gt,
+                        };
+                        only = Some((cmp, ident(parts.next().unwrap())));
+                    }
+                    _ => body = Some(Box::new(expr(p))),
+                }
+            }
             Expr {
-                kind: ExprKind::Variation { of, wrt },
+                kind: ExprKind::Sum {
+                    index,
+                    only,
+                    body: body.expect("grammar: a sum has a body"),
+                },
                 span: sp,
             }
         }
@@ -1134,10 +1233,28 @@ mod tests {
                 "'".repeat(*primes as usize),
                 args.iter().map(show).collect::<Vec<_>>().join(", ")
             ),
-            ExprKind::Derivative { of, wrt } => format!("d({})/d({})", show(of), wrt.name),
-            ExprKind::Variation { of, wrt } => {
+            ExprKind::Derivative { of, wrt, .. } => format!("d({})/d({})", show(of), wrt.name),
+            ExprKind::Variation { of, wrt, .. } => {
                 format!("delta({})/delta({})", show(of), wrt.name)
             }
+            ExprKind::Indexed { name, index } => match index {
+                IndexArg::Number(k, _) => format!("{}[{k}]", name.name),
+                IndexArg::Name(i) => format!("{}[{}]", name.name, i.name),
+            },
+            ExprKind::Sum { index, only, body } => format!(
+                "sum({}{}, {})",
+                index.name,
+                only.as_ref().map_or(String::new(), |(c, i)| format!(
+                    " {} {}",
+                    match c {
+                        IndexCmp::Ne => "!=",
+                        IndexCmp::Lt => "<",
+                        IndexCmp::Gt => ">",
+                    },
+                    i.name
+                )),
+                show(body)
+            ),
             ExprKind::If {
                 cond,
                 then,

@@ -16,6 +16,7 @@ const PAGES: &[&str] = &[
     "models/results/ch3/README.md",
     "models/results/ch4/README.md",
     "models/results/variants/karma_rappel.md",
+    "models/results/variants/grain_growth.md",
     "models/benches/README.md",
 ];
 

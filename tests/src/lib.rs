@@ -44,3 +44,5 @@ stagger_macros::model!("tests/fixtures/models/anisotropic.pf");
 stagger_macros::model!("tests/fixtures/models/allen_cahn_variation.pf");
 stagger_macros::model!("tests/fixtures/models/field_bounds.pf");
 stagger_macros::model!("tests/fixtures/models/elastic_wave_tensors.pf");
+stagger_macros::model!("tests/fixtures/models/grain_family.pf");
+stagger_macros::model!("tests/fixtures/models/grain_written_out.pf");

@@ -87,8 +87,19 @@ impl Expander<'_> {
                 ))
             }
             ExprKind::Call { name, primes, args } => self.call(name, *primes, args, e.span),
-            ExprKind::Derivative { of, wrt } => self.derivative(of, wrt, e.span),
-            ExprKind::Variation { of, wrt } => self.variation(of, wrt, e.span),
+            ExprKind::Derivative { of, wrt, .. } => self.derivative(of, wrt, e.span),
+            ExprKind::Variation { of, wrt, .. } => self.variation(of, wrt, e.span),
+            // `crate::family::unroll` replaces both before expansion.
+            ExprKind::Indexed { .. } | ExprKind::Sum { .. } => {
+                let d = Diagnostic::new(
+                    ErrorKind::Invalid,
+                    e.span,
+                    "a family member or sum that was not unrolled",
+                )
+                .label("expand runs after `family::unroll`");
+                self.error(d);
+                Err(())
+            }
             ExprKind::If {
                 cond,
                 then,

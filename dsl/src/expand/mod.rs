@@ -60,6 +60,7 @@ const BUILTIN_FUNCTIONS: &[&str] = &[
     "d",
     "implicit",
     "crank_nicolson",
+    "sum",
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -115,6 +116,7 @@ enum Lazy<T> {
 
 /// Parses nothing; checks and expands an already parsed model.
 pub fn expand(model: &ast::Model, file: SourceFile) -> Result<Module, Vec<Diagnostic>> {
+    let model = &crate::family::unroll(model)?;
     let mut ex = Expander::new(model, file);
     ex.declare();
     ex.expand_all();

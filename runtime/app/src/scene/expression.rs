@@ -142,7 +142,9 @@ fn compile(e: &Expr, vars: &[&str], constants: &BTreeMap<String, f64>) -> Result
         ExprKind::Component(..)
         | ExprKind::Derivative { .. }
         | ExprKind::Variation { .. }
-        | ExprKind::If { .. } => {
+        | ExprKind::If { .. }
+        | ExprKind::Indexed { .. }
+        | ExprKind::Sum { .. } => {
             return Err(Diagnostic::new(
                 ErrorKind::Invalid,
                 e.span,

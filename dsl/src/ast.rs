@@ -87,10 +87,13 @@ pub enum Item {
     Param {
         /// The parameter's name.
         name: Ident,
-        /// `param NAME[N]`: a family of N parameters with one default.
+        /// `param NAME[N]`: a family of N parameters.
         count: Option<IndexArg>,
-        /// Its default, a constant expression.
+        /// Its default, a constant expression (the first of `each`'s if given).
         default: Expr,
+        /// `param NAME[N] = [v1, ..., vN]`: each member's default; empty when one
+        /// default is given for all.
+        each: Vec<Expr>,
         /// The doc string, without its quotes.
         doc: Option<String>,
     },
@@ -98,8 +101,13 @@ pub enum Item {
     Const {
         /// The constant's name.
         name: Ident,
-        /// Its value, a constant expression.
+        /// `const NAME[N]`: a family of N constants.
+        count: Option<IndexArg>,
+        /// Its value, a constant expression (the first of `each`'s if given).
         value: Expr,
+        /// `const NAME[N] = [v1, ..., vN]`: each member's value; empty when one
+        /// value is given for all.
+        each: Vec<Expr>,
         /// The doc string, without its quotes.
         doc: Option<String>,
     },
@@ -386,8 +394,8 @@ impl Item {
     /// The expressions the statement holds.
     pub fn exprs(&self) -> Vec<&Expr> {
         match self {
-            Item::Param { default, .. } => vec![default],
-            Item::Const { value, .. } => vec![value],
+            Item::Param { default, each, .. } => std::iter::once(default).chain(each).collect(),
+            Item::Const { value, each, .. } => std::iter::once(value).chain(each).collect(),
             Item::Let(l) => vec![&l.expr],
             Item::Fn(f) => vec![&f.body],
             Item::Update(u) => {

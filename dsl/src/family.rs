@@ -100,7 +100,12 @@ impl Unroller {
             .items
             .iter()
             .filter_map(|i| match i {
-                Item::Const { name, value, .. } => Some((name.name.as_str(), value)),
+                Item::Const {
+                    name,
+                    value,
+                    count: None,
+                    ..
+                } => Some((name.name.as_str(), value)),
                 _ => None,
             })
             .collect();
@@ -109,7 +114,7 @@ impl Unroller {
                 Item::Field(f) => (&f.name, f.count.as_ref(), "a field"),
                 Item::Input(i) => (&i.name, i.count.as_ref(), "an input"),
                 Item::Param { name, count, .. } => (name, count.as_ref(), "a parameter"),
-                Item::Const { name, .. } => (name, None, "a constant"),
+                Item::Const { name, count, .. } => (name, count.as_ref(), "a constant"),
                 Item::Switch { name, .. } => (name, None, "a switch"),
                 Item::Let(l) => (&l.name, None, "a derived quantity (`let`)"),
                 Item::Fn(f) => (&f.name, None, "a function"),
@@ -350,35 +355,34 @@ impl Unroller {
                 name,
                 count,
                 default,
+                each,
                 doc,
             } => {
-                let Some(default) = self.expr(default, &env) else {
-                    return;
-                };
-                match count.as_ref().and(self.families.get(&name.name)) {
-                    Some(&fam) => {
-                        for k in 1..=fam.size {
-                            out.push(Item::Param {
-                                name: renamed(name, k),
-                                count: None,
-                                default: default.clone(),
-                                doc: doc.clone(),
-                            });
-                        }
-                    }
-                    None => out.push(Item::Param {
-                        name: name.clone(),
+                let family = count.as_ref().and(self.families.get(&name.name)).copied();
+                for (name, value) in self.members_of(name, family, default, each) {
+                    out.push(Item::Param {
+                        name,
                         count: None,
-                        default,
+                        default: value,
+                        each: Vec::new(),
                         doc: doc.clone(),
-                    }),
+                    });
                 }
             }
-            Item::Const { name, value, doc } => {
-                if let Some(value) = self.expr(value, &env) {
+            Item::Const {
+                name,
+                count,
+                value,
+                each,
+                doc,
+            } => {
+                let family = count.as_ref().and(self.families.get(&name.name)).copied();
+                for (name, value) in self.members_of(name, family, value, each) {
                     out.push(Item::Const {
-                        name: name.clone(),
+                        name,
+                        count: None,
                         value,
+                        each: Vec::new(),
                         doc: doc.clone(),
                     });
                 }
@@ -429,6 +433,80 @@ impl Unroller {
                 }
             }
             Item::Grid { .. } | Item::Switch { .. } => out.push(item.clone()),
+        }
+    }
+
+    /// The members of a `param` or `const` (itself when it is no family) with
+    /// their values: one value for all, or a list `[v1, ..., vN]` of one per
+    /// member.
+    fn members_of(
+        &mut self,
+        name: &Ident,
+        family: Option<Family>,
+        value: &Expr,
+        each: &[Expr],
+    ) -> Vec<(Ident, Expr)> {
+        let env = Env::new();
+        match (family, each) {
+            (None, []) => self
+                .expr(value, &env)
+                .map(|v| (name.clone(), v))
+                .into_iter()
+                .collect(),
+            (None, [first, ..]) => {
+                let at = first.span.join(each[each.len() - 1].span);
+                self.error(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        at,
+                        format!(
+                            "a list of values for `{}`, which is not a family",
+                            name.name
+                        ),
+                    )
+                    .label("one value per member of a family")
+                    .help(format!(
+                        "declare the family with its size, `{}[{}] = [...]`, or give one value",
+                        name.name,
+                        each.len()
+                    )),
+                );
+                Vec::new()
+            }
+            (Some(fam), []) => match self.expr(value, &env) {
+                Some(v) => (1..=fam.size)
+                    .map(|k| (renamed(name, k), v.clone()))
+                    .collect(),
+                None => Vec::new(),
+            },
+            (Some(fam), list) => {
+                if list.len() != fam.size as usize {
+                    let at = list[0].span.join(list[list.len() - 1].span);
+                    self.error(
+                        Diagnostic::new(
+                            ErrorKind::Invalid,
+                            at,
+                            format!(
+                                "{} values for the {} members of `{}`",
+                                list.len(),
+                                fam.size,
+                                name.name
+                            ),
+                        )
+                        .label(format!("{} values", list.len()))
+                        .note(fam.span, format!("{} members", fam.size))
+                        .help("one value per member, in order, or one value for all"),
+                    );
+                    return Vec::new();
+                }
+                let mut out = Vec::new();
+                for (k, v) in (1..=fam.size).zip(list) {
+                    if let Some(v) = self.expr(v, &env) {
+                        out.push((renamed(name, k), v));
+                    }
+                }
+                out
+            }
         }
     }
 
@@ -953,6 +1031,31 @@ mod tests {
         ];
         for (body, want) in sizes {
             let e = errors(&format!("{HEAD}{body}\n"));
+            assert!(e.contains(want), "{body:?}:\n{e}");
+        }
+    }
+
+    #[test]
+    fn a_list_gives_each_member_its_value() {
+        let families = "model m\ngrid spacing dx, dy\nparam k[3] = [1, 2.5, -1]\nconst w[2] = [0.5, 2]\n\
+                        field a[3]: scalar @ cell, order 1\nupdate a[i]' = k[i] lap5(a[i]) + w[2] a[i]\n";
+        let written = "model m\ngrid spacing dx, dy\nparam k_1 = 1\nparam k_2 = 2.5\nparam k_3 = -1\n\
+                       const w_1 = 0.5\nconst w_2 = 2\nfield a_1: scalar @ cell, order 1\n\
+                       field a_2: scalar @ cell, order 1\nfield a_3: scalar @ cell, order 1\n\
+                       update a_1' = k_1 lap5(a_1) + w_2 a_1\nupdate a_2' = k_2 lap5(a_2) + w_2 a_2\n\
+                       update a_3' = k_3 lap5(a_3) + w_2 a_3\n";
+        assert_eq!(program(families), program(written));
+        let m = crate::check("m.pf", families).unwrap();
+        let defaults: Vec<f64> = m.decl.params.iter().map(|p| p.default).collect();
+        assert_eq!(defaults, [1.0, 2.5, -1.0]);
+        for (body, want) in [
+            ("param k[3] = [1, 2]", "2 values for the 3 members of `k`"),
+            (
+                "param k = [1, 2]",
+                "a list of values for `k`, which is not a family",
+            ),
+        ] {
+            let e = errors(&format!("{HEAD}{body}\nupdate eta[i]' = k[1]\n"));
             assert!(e.contains(want), "{body:?}:\n{e}");
         }
     }

@@ -613,6 +613,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::index_binder => "`[i]` (one per member)",
         Rule::index_arg => "an index or a whole number",
         Rule::index_cmp => "`!=`, `<` or `>`",
+        Rule::member_values => "`[v1, v2, ...]`",
         Rule::grid_decl
         | Rule::param_decl
         | Rule::const_decl
@@ -798,17 +799,33 @@ fn item(pair: Pair<Rule>) -> Item {
             let count = parts
                 .next_if(|p| p.as_rule() == Rule::family_size)
                 .map(index_arg);
-            let value = expr(parts.next().unwrap());
+            let value_pair = parts.next().unwrap();
+            let each: Vec<Expr> = if value_pair.as_rule() == Rule::member_values {
+                value_pair.clone().into_inner().map(expr).collect()
+            } else {
+                Vec::new()
+            };
+            let value = match each.first() {
+                Some(first) => first.clone(),
+                None => expr(value_pair),
+            };
             let doc = parts.next().map(doc_text);
             if rule == Rule::param_decl {
                 Item::Param {
                     name,
                     count,
                     default: value,
+                    each,
                     doc,
                 }
             } else {
-                Item::Const { name, value, doc }
+                Item::Const {
+                    name,
+                    count,
+                    value,
+                    each,
+                    doc,
+                }
             }
         }
         Rule::switch_decl => {

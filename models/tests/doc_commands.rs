@@ -17,6 +17,7 @@ const PAGES: &[&str] = &[
     "models/results/ch4/README.md",
     "models/results/variants/karma_rappel.md",
     "models/results/variants/grain_growth.md",
+    "models/results/variants/precipitate.md",
     "models/benches/README.md",
 ];
 

@@ -51,7 +51,7 @@ pub fn run(n: usize, h: f64, dt: f64, t_end: f64) -> Run {
         ..Options::default()
     };
     let steps = (t_end / dt).round() as usize;
-    let f_index = m.info().derived.iter().position(|d| d.name == "F").unwrap();
+    let f_index = m.info().derived_index("F").unwrap();
     let (mut mass, mut energy) = (Vec::new(), Vec::new());
     let mut iterations = 0;
     for k in 0..steps {

@@ -32,12 +32,7 @@ fn the_homogeneous_bar_peaks_at_the_at2_strength() {
     let mut solve_u = Equilibrium::new(&m, 0).unwrap();
     let mut solve_d = Equilibrium::new(&m, 1).unwrap();
     assert_eq!((solve_u.info().field, solve_d.info().field), ("u", "alpha"));
-    let s_xx = m
-        .info()
-        .derived
-        .iter()
-        .position(|d| d.name == "s.xx")
-        .unwrap();
+    let s_xx = m.info().derived_index("s.xx").unwrap();
     let eps_c = (gc / (3.0 * e * l)).sqrt();
     let steps = 600;
     let mut peak = (0.0_f64, 0.0);

@@ -261,12 +261,7 @@ fn the_minimum_of_the_plate_energy_is_its_equilibrium() {
 /// state.
 fn assert_first_variation(model: &mut dyn Model<f64>, energy: &str) {
     let grid = *model.grid();
-    let k_energy = model
-        .info()
-        .derived
-        .iter()
-        .position(|d| d.name == energy)
-        .unwrap();
+    let k_energy = model.info().derived_index(energy).unwrap();
     let bcs = periodic(model);
     let unknown = model.info().solves[0].slots.to_vec();
     let mut residual = model.solve_kernels(0).unwrap().residual;
@@ -469,12 +464,7 @@ fn heated_free_plate(form: &str, make: &dyn Fn(Grid) -> Box<dyn Model<f64>>) {
     assert_eq!(report.modes, 3, "two translations and the rotation");
     bcs.apply(&mut *m);
     let derived = |name: &str| {
-        let k = m
-            .info()
-            .derived
-            .iter()
-            .position(|d| d.name == name)
-            .unwrap();
+        let k = m.info().derived_index(name).unwrap();
         m.derived(k, 0.0)
     };
     let (exx, eyy, exy) = (derived("eps.xx"), derived("eps.yy"), derived("eps.xy"));

@@ -28,12 +28,7 @@ fn one_step(shape: impl Fn(isize, isize) -> f64) -> (f64, f64) {
             }
         }
     }
-    let k = m
-        .info()
-        .derived
-        .iter()
-        .position(|d| d.name == "E_el")
-        .unwrap();
+    let k = m.info().derived_index("E_el").unwrap();
     let e = m.derived(k, 0.0);
     let mut e_max: f64 = 0.0;
     for j in 1..NY - 2 {

@@ -9,12 +9,7 @@ use stagger_tests::harness::{Rng, max_diff, periodic, randomize, run_beside_inte
 use stagger_tests::*;
 
 fn derived(m: &dyn Model<f64>, name: &str) -> Vec<f64> {
-    let k = m
-        .info()
-        .derived
-        .iter()
-        .position(|d| d.name == name)
-        .unwrap();
+    let k = m.info().derived_index(name).unwrap();
     m.derived(k, 0.0).iter().copied().collect()
 }
 

@@ -35,7 +35,7 @@ fn relaxed_plate(free: bool) -> (Box<dyn Model<f64>>, f64) {
     bcs.apply(&mut *m);
     let mut worst: f64 = 0.0;
     for name in ["sigma.xx", "sigma.xy", "sigma.yy"] {
-        let k = info.derived.iter().position(|d| d.name == name).unwrap();
+        let k = info.derived_index(name).unwrap();
         let s = m.derived(k, 0.0);
         // The material's cells: 0 ..= n - 2 (cell n - 1 lies beyond a free high side).
         for j in 0..grid.ny - 1 {
@@ -117,7 +117,7 @@ fn beyond_free_sides_the_phase_field_sees_no_energy() {
     bcs.capture(&*m);
     m.set_free_sides(0, FreeSides([true; 4]));
     bcs.apply(&mut *m);
-    let k = info.derived.iter().position(|d| d.name == "E_el").unwrap();
+    let k = info.derived_index("E_el").unwrap();
     let e = m.derived(k, 0.0);
     // Exact: the strain is a difference of equal steps, 6 is representable.
     assert!((e[[4, 5]] - 6.0).abs() < 1e-9, "E_el inside {}", e[[4, 5]]);

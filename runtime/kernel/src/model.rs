@@ -145,6 +145,11 @@ impl ModelInfo {
         self.slots.iter().position(|s| s.name == name)
     }
 
+    /// Index of the derived quantity with this name (`E_el`, `sigma.xx`).
+    pub fn derived_index(&self, name: &str) -> Option<usize> {
+        self.derived.iter().position(|d| d.name == name)
+    }
+
     /// Index of the parameter with this name.
     pub fn param_index(&self, name: &str) -> Option<usize> {
         self.params.iter().position(|p| p.name == name)

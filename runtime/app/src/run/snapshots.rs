@@ -71,7 +71,7 @@ pub fn values<T: Real>(setup: &Setup<T>, name: &str, t: f64) -> Option<Array2<f6
     if let Some(f) = m.field(name) {
         return Some(f.interior().mapv(|v| v.as_f64()));
     }
-    let k = m.info().derived.iter().position(|d| d.name == name)?;
+    let k = m.info().derived_index(name)?;
     Some(m.derived(k, t).mapv(|v| v.as_f64()))
 }
 

@@ -10,6 +10,46 @@ use std::path::Path;
 /// The heading of the derived limits in `stability.txt`.
 pub const DERIVED: &str = "stability (derived from the model file at the initial state)";
 
+/// The family a field's name is a member of (`eta_3` of `eta`), if it is one.
+fn family_of(name: &str) -> Option<&str> {
+    let (stem, k) = name.rsplit_once('_')?;
+    (!stem.is_empty() && !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())).then_some(stem)
+}
+
+/// The notes of consecutive members of a family (`eta_1`, `eta_2`, ...) that
+/// say the same thing but for the member's name, as one note for all of them:
+/// a model with 36 order parameters gets one line, not 36.
+fn collapse_members(binding: &[&limits::Limit], notes: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < notes.len() {
+        let field = &binding[k].field;
+        let quoted = format!("`{field}` update");
+        let mut last = k;
+        if let Some(stem) = family_of(field) {
+            let generic = notes[k].replace(&quoted, "`*` update");
+            while last + 1 < notes.len() {
+                let next = &binding[last + 1].field;
+                let same = family_of(next) == Some(stem)
+                    && notes[last + 1].replace(&format!("`{next}` update"), "`*` update")
+                        == generic;
+                if !same {
+                    break;
+                }
+                last += 1;
+            }
+        }
+        if last > k {
+            let all = format!("`{field}` .. `{}` updates (each)", binding[last].field);
+            out.push(notes[k].replace(&quoted, &all));
+        } else {
+            out.push(notes[k].clone());
+        }
+        k = last + 1;
+    }
+    out
+}
+
 /// The time-step limits derived from the model file at the scene's initial
 /// state ([`crate::run::limits`]), one line per field, and a refusal (rendered against
 /// the scene's `dt`) if the time step is past one of them and `force` is off.
@@ -35,7 +75,9 @@ pub fn gate<T: Real>(
     }
     let mut notes = Vec::new();
     let binding = limits::binding(&limits);
+    let mut per_field = Vec::new();
     for l in &binding {
+        let notes = &mut per_field;
         if l.eigenvalue == f64::NEG_INFINITY {
             notes.push(format!("{DERIVED}: {l}"));
         } else if l.dt_max.is_finite() {
@@ -57,6 +99,7 @@ pub fn gate<T: Real>(
             ));
         }
     }
+    notes.extend(collapse_members(&binding, per_field));
     // A growth rate is physics while a step grows the state by a little. One that
     // more than doubles it every step is either a wrong sign (a negative
     // diffusion coefficient or modulus), which blows up, or a state that breaks
@@ -151,4 +194,50 @@ pub fn earlier_gate_lines(dir: &Path) -> Vec<String> {
                 .collect()
         })
         .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limit(field: &str, place: &str) -> limits::Limit {
+        limits::Limit {
+            field: field.into(),
+            order: 1,
+            at: (0, 0),
+            place: place.into(),
+            eigenvalue: -3.0,
+            dt_max: 0.5,
+        }
+    }
+
+    #[test]
+    fn members_that_say_the_same_are_one_note() {
+        let binding = vec![
+            limit("c", "at the centre of the grid"),
+            limit("eta_1", "at the centre of the grid"),
+            limit("eta_2", "at the centre of the grid"),
+            limit("eta_3", "at the centre of the grid"),
+            limit("eta_4", "where F is largest"),
+            limit("u_1", "at the centre of the grid"),
+        ];
+        let notes: Vec<String> = binding
+            .iter()
+            .map(|l| format!("the `{}` update {}", l.field, l.place))
+            .collect();
+        let refs: Vec<&limits::Limit> = binding.iter().collect();
+        let out = collapse_members(&refs, notes);
+        assert_eq!(
+            out,
+            [
+                "the `c` update at the centre of the grid",
+                "the `eta_1` .. `eta_3` updates (each) at the centre of the grid",
+                "the `eta_4` update where F is largest",
+                "the `u_1` update at the centre of the grid",
+            ]
+        );
+        assert_eq!(family_of("eta_12"), Some("eta"));
+        assert_eq!(family_of("eta_x"), None);
+        assert_eq!(family_of("_1"), None);
+    }
 }

@@ -3,7 +3,7 @@
 //! kernel of the same scheme for tests and benchmarks; `antiplane.pf` and
 //! `fracture_static.pf` (the same phase field with the elasticity at equilibrium),
 //! `at2.pf` (quasi-static AT2 fracture), and the variants beyond fracture:
-//! `allen_cahn.pf`, `cahn_hilliard.pf`, `karma_rappel.pf`, `grain_growth.pf`, `precipitate.pf`.
+//! `allen_cahn.pf`, `cahn_hilliard.pf`, `karma_rappel.pf`, `kobayashi.pf`, `grain_growth.pf`, `precipitate.pf`.
 
 #![warn(missing_docs)]
 stagger_macros::model!("fracture.pf");
@@ -28,6 +28,7 @@ stagger_macros::model!("cahn_hilliard.pf");
 stagger_macros::model!("karma_rappel.pf");
 stagger_macros::model!("grain_growth.pf");
 stagger_macros::model!("precipitate.pf");
+stagger_macros::model!("kobayashi.pf");
 
 pub mod handwritten;
 pub mod naive;
@@ -56,5 +57,6 @@ pub fn entries() -> Vec<ModelEntry> {
         stagger_app::model_entry!(karma_rappel),
         stagger_app::model_entry!(grain_growth),
         stagger_app::model_entry!(precipitate),
+        stagger_app::model_entry!(kobayashi),
     ]
 }

@@ -18,6 +18,7 @@ const PAGES: &[&str] = &[
     "models/results/variants/karma_rappel.md",
     "models/results/variants/grain_growth.md",
     "models/results/variants/precipitate.md",
+    "models/results/variants/kobayashi.md",
     "models/benches/README.md",
 ];
 

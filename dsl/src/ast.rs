@@ -221,6 +221,8 @@ pub struct UpdateDecl {
     pub target: Ident,
     /// `update eta[i]' = ...`: one update per member of the family `eta`.
     pub index: Option<Ident>,
+    /// `update eta[2]' = ...`: the update of member 2 only.
+    pub member: Option<IndexArg>,
     /// Number of primes: 1 for `phi' = ...`, 2 for `u'' = ...`.
     pub order: u32,
     /// The target with its primes.

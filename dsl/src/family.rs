@@ -74,9 +74,11 @@ struct Family {
 struct Unroller {
     /// Families by name: declared ones, and `let`s with an index once sized.
     families: HashMap<String, Family>,
-    /// Every name a statement declares, with what it is, for index names that
-    /// would shadow one.
+    /// Every name a statement declares or the language builds in, with what it
+    /// is, for index names that would shadow one.
     declared: HashMap<String, &'static str>,
+    /// The constants given as a number (`const p = 3`), which may name a member.
+    numbers: HashMap<String, f64>,
     errors: Vec<Diagnostic>,
     /// Nodes made so far, against [`MAX_UNROLLED_NODES`].
     nodes: usize,
@@ -92,6 +94,7 @@ impl Unroller {
         let mut u = Unroller {
             families: HashMap::new(),
             declared: HashMap::new(),
+            numbers: HashMap::new(),
             errors: Vec::new(),
             nodes: 0,
             over_budget: false,
@@ -109,6 +112,21 @@ impl Unroller {
                 _ => None,
             })
             .collect();
+        for (name, value) in &consts {
+            if let ExprKind::Number(v) = value.kind {
+                u.numbers.insert(name.to_string(), v);
+            }
+        }
+        for name in ["t", "pi", "dt"] {
+            u.declared.insert(name.into(), "a builtin value");
+        }
+        for name in crate::expand::BUILTIN_FUNCTIONS {
+            u.declared.insert(name.to_string(), "a builtin function");
+        }
+        if !model.items.iter().any(|i| matches!(i, Item::Grid { .. })) {
+            u.declared.insert("dx".into(), "the grid spacing");
+            u.declared.insert("dy".into(), "the grid spacing");
+        }
         for item in &model.items {
             let (name, count, what) = match item {
                 Item::Field(f) => (&f.name, f.count.as_ref(), "a field"),
@@ -126,15 +144,20 @@ impl Unroller {
                 Item::Update(_) | Item::Solve(_) => continue,
             };
             u.declared.insert(name.name.clone(), what);
+            // A second-order field family's velocities are a family too.
+            let velocity = match item {
+                Item::Field(f) => f.velocity.as_ref(),
+                _ => None,
+            };
+            if let Some(v) = velocity {
+                u.declared.insert(v.name.clone(), "a velocity");
+            }
             if let Some(count) = count {
                 if let Some(size) = u.size_of(count, &consts) {
-                    u.families.insert(
-                        name.name.clone(),
-                        Family {
-                            size,
-                            span: name.span,
-                        },
-                    );
+                    for n in std::iter::once(name).chain(velocity) {
+                        u.families
+                            .insert(n.name.clone(), Family { size, span: n.span });
+                    }
                 }
             }
         }
@@ -211,9 +234,28 @@ impl Unroller {
         let mut pending: Vec<&LetDecl> = lets.clone();
         loop {
             let before = pending.len();
+            let mut mismatched = Vec::new();
             pending.retain(|l| {
                 let index = l.index.as_ref().expect("filtered on the index");
-                match self.sizes_indexed_by(&l.expr, &index.name).first() {
+                let sizes = self.sizes_indexed_by(&l.expr, &index.name);
+                if let Some(&(size, first)) = sizes.first()
+                    && let Some(&(other, at)) = sizes.iter().find(|(s, _)| *s != size)
+                {
+                    mismatched.push(
+                        Diagnostic::new(
+                            ErrorKind::Invalid,
+                            at,
+                            format!(
+                                "`{}[{}]` indexes families of {size} and of {other} members by `{}`",
+                                l.name.name, index.name, index.name
+                            ),
+                        )
+                        .label(format!("{other} members"))
+                        .note(first, format!("{size} members"))
+                        .help("one index runs over families of one size"),
+                    );
+                }
+                match sizes.first() {
                     Some(&(size, _)) => {
                         self.families.insert(
                             l.name.name.clone(),
@@ -227,6 +269,7 @@ impl Unroller {
                     None => true,
                 }
             });
+            self.errors.extend(mismatched);
             if pending.len() == before {
                 break;
             }
@@ -514,6 +557,27 @@ impl Unroller {
     /// without an index is refused.
     fn update(&mut self, u: &UpdateDecl, out: &mut Vec<Item>) {
         let family = self.families.get(&u.target.name).copied();
+        // `update eta[p]'` with `p` a whole-number constant: member p.
+        let by_constant = u
+            .index
+            .as_ref()
+            .filter(|i| self.numbers.contains_key(&i.name))
+            .map(|i| IndexArg::Name(i.clone()));
+        if let Some(k) = u.member.as_ref().or(by_constant.as_ref()) {
+            // `update eta[2]' = ...`: member 2 alone.
+            let at = u.target.span.join(k.span());
+            if let Some(target) = self.member(&u.target, k, &Env::new(), at) {
+                let mut m = u.clone();
+                m.member = None;
+                m.target = Ident {
+                    name: target.name,
+                    span: u.target.span,
+                };
+                let single = UpdateDecl { index: None, ..m };
+                self.update(&single, out);
+            }
+            return;
+        }
         let members = match (&u.index, family) {
             (None, None) => vec![(Env::new(), u.target.clone())],
             (None, Some(fam)) => {
@@ -640,6 +704,7 @@ impl Unroller {
                 format!("`{}` is not a family", family.name),
             )
             .label(match what {
+                Some(what) if what.starts_with("a builtin") => what.to_string(),
                 Some(what) => format!("{what}, declared without `[N]`"),
                 None => "no statement declares it".to_string(),
             })
@@ -654,6 +719,13 @@ impl Unroller {
             IndexArg::Number(k, _) => *k,
             IndexArg::Name(i) => match env.iter().rev().find(|(n, _, _)| *n == i.name) {
                 Some(&(_, k, _)) => k,
+                // A constant given as a whole number names that member: `eta[p]`.
+                None if self.numbers.get(&i.name).is_some_and(|v| {
+                    v.fract() == 0.0 && (1.0..=MAX_MEMBERS as f64).contains(v)
+                }) =>
+                {
+                    self.numbers[&i.name] as u32
+                }
                 None => {
                     let d = Diagnostic::new(
                         ErrorKind::UnknownName,
@@ -753,10 +825,7 @@ impl Unroller {
             }
             ExprKind::Derivative { of, wrt, wrt_index } => {
                 let of = self.expr(of, env);
-                let wrt = match wrt_index {
-                    Some(i) => self.member(wrt, i, env, wrt.span.join(i.span()))?,
-                    None => wrt.clone(),
-                };
+                let wrt = self.wrt(wrt, wrt_index, env, "d(...)/d")?;
                 ExprKind::Derivative {
                     of: Box::new(of?),
                     wrt,
@@ -765,10 +834,7 @@ impl Unroller {
             }
             ExprKind::Variation { of, wrt, wrt_index } => {
                 let of = self.expr(of, env);
-                let wrt = match wrt_index {
-                    Some(i) => self.member(wrt, i, env, wrt.span.join(i.span()))?,
-                    None => wrt.clone(),
-                };
+                let wrt = self.wrt(wrt, wrt_index, env, "delta(...)/delta")?;
                 ExprKind::Variation {
                     of: Box::new(of?),
                     wrt,
@@ -794,6 +860,38 @@ impl Unroller {
             ExprKind::Sum { index, only, body } => return self.sum(e, index, only, body, env),
         };
         Some(Expr { kind, span: e.span })
+    }
+
+    /// What a derivative is by: a name, or a member (`eta[i]`); a whole family
+    /// is refused.
+    fn wrt(
+        &mut self,
+        wrt: &Ident,
+        index: &Option<IndexArg>,
+        env: &Env,
+        form: &str,
+    ) -> Option<Ident> {
+        match index {
+            Some(i) => self.member(wrt, i, env, wrt.span.join(i.span())),
+            None => match self.families.get(&wrt.name).copied() {
+                Some(fam) => {
+                    let d = Diagnostic::new(
+                        ErrorKind::Invalid,
+                        wrt.span,
+                        format!("`{}` is a family of {}", wrt.name, fam.size),
+                    )
+                    .label("a derivative is by one member")
+                    .note(fam.span, "declared here")
+                    .help(format!(
+                        "write `{form}({n}[i])` in a statement that binds `i`, or `{form}({n}[1])`",
+                        n = wrt.name
+                    ));
+                    self.error(d);
+                    None
+                }
+                None => Some(wrt.clone()),
+            },
+        }
     }
 
     /// `sum(j [cmp i], body)` unrolled left to right.
@@ -998,7 +1096,7 @@ mod tests {
                 "`sum` adds a formula over the members",
             ),
             (
-                "update eta[p]' = eta[p]",
+                "update eta[i]' = sum(p, eta[p])",
                 "the index `p` is also the name of a constant",
             ),
             ("param q = 1\nupdate eta[i]' = q[i]", "`q` is not a family"),
@@ -1033,6 +1131,65 @@ mod tests {
             let e = errors(&format!("{HEAD}{body}\n"));
             assert!(e.contains(want), "{body:?}:\n{e}");
         }
+    }
+
+    #[test]
+    fn members_by_number_velocities_and_spaces() {
+        // `update eta[2]'` is that member's update; a constant names a member;
+        // spaces may stand inside the brackets.
+        let families = format!(
+            "{HEAD}update eta[1]' = lap5(eta[ 1 ])\nupdate eta[2]' = eta[p]\nupdate eta[p]' = eta[ 2 ]\n"
+        );
+        let written = "model m\ngrid spacing dx, dy\nfield eta_1: scalar @ cell, order 1\n\
+                       field eta_2: scalar @ cell, order 1\nfield eta_3: scalar @ cell, order 1\n\
+                       update eta_1' = lap5(eta_1)\nupdate eta_2' = eta_3\nupdate eta_3' = eta_2\n";
+        assert_eq!(program(&families), program(written));
+        // The velocities of a second-order family are a family.
+        let waves = "model m\ngrid spacing dx, dy\nfield u[2]: scalar @ cell, order 2, velocity v\n\
+                     update u[i]'' = lap5(u[i]) - 0.1 v[i]\n";
+        let written = "model m\ngrid spacing dx, dy\nfield u_1: scalar @ cell, order 2, velocity v_1\n\
+                       field u_2: scalar @ cell, order 2, velocity v_2\n\
+                       update u_1'' = lap5(u_1) - 0.1 v_1\nupdate u_2'' = lap5(u_2) - 0.1 v_2\n";
+        assert_eq!(program(waves), program(written));
+    }
+
+    #[test]
+    fn an_index_may_not_take_a_builtin_name_and_a_family_is_no_variable() {
+        for (body, want) in [
+            (
+                "update eta[t]' = eta[t] + t",
+                "the index `t` is also the name of a builtin value",
+            ),
+            (
+                "update eta[pi]' = eta[pi]",
+                "the index `pi` is also the name of a builtin value",
+            ),
+            (
+                "update eta[dx]' = eta[dx]",
+                "the index `dx` is also the name of the grid spacing",
+            ),
+            (
+                "update eta[i]' = eta[i] + sum(exp, eta[exp])",
+                "the index `exp` is also the name of a builtin function",
+            ),
+            (
+                "energy F = sum(i, eta[i]^2)\nupdate eta[i]' = d(F)/d(eta)",
+                "`eta` is a family of 3",
+            ),
+            (
+                "field c[2]: scalar @ cell, order 1\nupdate c[i]' = c[i]\nlet h[i] = eta[i] + c[i]\nupdate eta[i]' = h[i]",
+                "`h[i]` indexes families of 3 and of 2 members",
+            ),
+        ] {
+            let e = errors(&format!("{HEAD}{body}\n"));
+            assert!(e.contains(want), "{body:?}:\n{e}");
+        }
+        let e =
+            errors("model m\nfield eta[2]: scalar @ cell, order 1\nupdate eta[dy]' = eta[dy]\n");
+        assert!(
+            e.contains("the index `dy` is also the name of the grid spacing"),
+            "{e}"
+        );
     }
 
     #[test]

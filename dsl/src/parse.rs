@@ -288,7 +288,12 @@ fn syntax_error(e: pest::error::Error<Rule>, text: &str, file: bool) -> Diagnost
     // the text really stops making sense, and what would have fitted there.
     // The brackets of a family (`param D[3] = 1`, `update eta[i]' = ...`) are
     // optional wherever they may stand: what was missing is what comes after them.
-    let brackets = |r: &Rule| matches!(r, Rule::family_size | Rule::index_binder);
+    let brackets = |r: &Rule| {
+        matches!(
+            r,
+            Rule::family_size | Rule::index_binder | Rule::member_number
+        )
+    };
     let only_brackets = matches!(&e.variant,
         pest::error::ErrorVariant::ParsingError { positives, .. }
             if !positives.is_empty() && positives.iter().all(brackets));
@@ -611,6 +616,7 @@ fn rule_name(rule: Rule) -> &'static str {
         Rule::component_name => "a component (x, y, xx, xy, yx, yy)",
         Rule::family_size => "`[N]` (a family of N)",
         Rule::index_binder => "`[i]` (one per member)",
+        Rule::member_number => "`[N]` (one member)",
         Rule::index_arg => "an index or a whole number",
         Rule::index_cmp => "`!=`, `<` or `>`",
         Rule::member_values => "`[v1, v2, ...]`",
@@ -950,11 +956,15 @@ fn item(pair: Pair<Rule>) -> Item {
             let target = ident(t.next().unwrap());
             let mut t = t.peekable();
             let index = t.next_if(|p| p.as_rule() == Rule::index_binder).map(binder);
+            let member = t
+                .next_if(|p| p.as_rule() == Rule::member_number)
+                .map(index_arg);
             let order = t.next().map_or(0, |p| p.as_str().len() as u32);
             let value = expr(parts.next().unwrap());
             let mut decl = UpdateDecl {
                 target,
                 index,
+                member,
                 order,
                 target_span,
                 expr: value,

@@ -31,7 +31,7 @@ mod values;
 pub const MAX_SWITCHES: usize = 6;
 
 /// Builtin names a model cannot redefine.
-const BUILTIN_FUNCTIONS: &[&str] = &[
+pub(crate) const BUILTIN_FUNCTIONS: &[&str] = &[
     "ddx",
     "ddy",
     "grad",

@@ -83,8 +83,26 @@ pub fn apply_numbers(
             ));
         }
         if entry.info.param_index(name).is_none() {
+            // A parameter family (`param L[p]`) is set member by member.
+            let members: Vec<&str> = entry
+                .info
+                .params
+                .iter()
+                .map(|p| p.name)
+                .filter(|p| {
+                    p.strip_prefix(name.as_str())
+                        .and_then(|r| r.strip_prefix('_'))
+                        .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
+                })
+                .collect();
+            let family = match members.as_slice() {
+                [first, .., last] => format!(
+                    "; `{name}` is a family of parameters, set one by one: `--set {first}=...` .. `--set {last}=...`"
+                ),
+                _ => String::new(),
+            };
             return Err(format!(
-                "--set {name}: `{}` has no parameter `{name}` and {} has no constant `{name}`",
+                "--set {name}: `{}` has no parameter `{name}` and {} has no constant `{name}`{family}",
                 entry.info.name,
                 path.display()
             ));

@@ -4,7 +4,9 @@
 
 use super::boundaries::side_texts;
 use super::expression::PointExpr;
-use super::{BUILT_IN_CONSTANTS, Scene, SceneError, locate_in_value, span_of, unknown};
+use super::{
+    BUILT_IN_CONSTANTS, POINT_VARIABLES, Scene, SceneError, locate_in_value, span_of, unknown,
+};
 use stagger_dsl::diagnostic::{Diagnostic, ErrorKind};
 use stagger_runtime::boundary::Rule;
 use stagger_runtime::model::ModelInfo;
@@ -71,6 +73,19 @@ impl Scene {
                         ),
                     )
                     .label("rename this constant"),
+                );
+            } else if POINT_VARIABLES.contains(&name.get_ref().as_str()) {
+                errors.push(
+                    Diagnostic::new(
+                        ErrorKind::Invalid,
+                        span_of(name),
+                        format!(
+                            "`{}` is a variable of scene expressions: a constant of that name would be hidden by it",
+                            name.get_ref(),
+                        ),
+                    )
+                    .label("rename this constant")
+                    .help("initial conditions read the point's i, j (its index), x, y (its position in grid units) and X, Y (its physical position), schedules the time t"),
                 );
             }
         }

@@ -35,6 +35,11 @@ use toml::Spanned;
 /// material through a moving window (`dx / (window.every dt)`, 0 without one).
 pub const BUILT_IN_CONSTANTS: [&str; 7] = ["nx", "ny", "dx", "dy", "dt", "window_speed", "pi"];
 
+/// The variables of scene expressions: the point of an initial condition
+/// (`i, j` its indices, `x, y` in cells, `X, Y` in lengths) and the time `t` of a
+/// schedule. A constant may not take one of these names, which would hide it.
+pub const POINT_VARIABLES: [&str; 7] = ["i", "j", "x", "y", "X", "Y", "t"];
+
 /// A parsed scene and its text, for messages.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -311,11 +316,27 @@ pub(super) fn unknown<'a>(
     known: impl Iterator<Item = &'a str>,
 ) -> Diagnostic {
     let known: Vec<&str> = known.collect();
-    Diagnostic::new(
+    let d = Diagnostic::new(
         ErrorKind::UnknownName,
         span_of(name),
         format!("unknown {what} `{}`", name.get_ref()),
     )
-    .label(format!("not a {what} of this model"))
-    .help(format!("the model has: {}", known.join(", ")))
+    .label(format!("not a {what} of this model"));
+    // The name of a family (`field eta[p]`): its members are what a scene names.
+    let stem = name.get_ref().split(['[', '.']).next().unwrap_or("");
+    let members: Vec<&str> = known
+        .iter()
+        .copied()
+        .filter(|k| {
+            k.strip_prefix(stem)
+                .and_then(|r| r.strip_prefix('_'))
+                .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
+        })
+        .collect();
+    match members.as_slice() {
+        [first, .., last] if !stem.is_empty() => d.help(format!(
+            "`{stem}` is a family: a scene names each member, `{first}` .. `{last}`"
+        )),
+        _ => d.help(format!("the model has: {}", known.join(", "))),
+    }
 }

@@ -33,6 +33,22 @@ pub fn member_name(name: &str, k: u32) -> String {
     format!("{name}_{k}")
 }
 
+/// The family a name is a member of (`eta` of `eta_3`), if it reads as one: the
+/// inverse of [`member_name`], for the messages and reports that speak of
+/// members.
+pub fn family_of(name: &str) -> Option<&str> {
+    let (stem, k) = name.rsplit_once('_')?;
+    (!stem.is_empty() && !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())).then_some(stem)
+}
+
+/// The value of the index `name` where `env` binds it (innermost first).
+fn bound(env: &Env, name: &str) -> Option<u32> {
+    env.iter()
+        .rev()
+        .find(|(n, _, _)| n == name)
+        .map(|&(_, k, _)| k)
+}
+
 /// Unrolls every family of `model`. A model without families comes back as it was.
 pub fn unroll(model: &Model) -> Result<Model, Vec<Diagnostic>> {
     let mut u = Unroller::new(model);
@@ -717,8 +733,8 @@ impl Unroller {
         };
         let k = match index {
             IndexArg::Number(k, _) => *k,
-            IndexArg::Name(i) => match env.iter().rev().find(|(n, _, _)| *n == i.name) {
-                Some(&(_, k, _)) => k,
+            IndexArg::Name(i) => match bound(env, &i.name) {
+                Some(k) => k,
                 // A constant given as a whole number names that member: `eta[p]`.
                 None if self.numbers.get(&i.name).is_some_and(|v| {
                     v.fract() == 0.0 && (1.0..=MAX_MEMBERS as f64).contains(v)
@@ -769,7 +785,7 @@ impl Unroller {
         let kind = match &e.kind {
             ExprKind::Number(v) => ExprKind::Number(*v),
             ExprKind::Name(n) => {
-                if let Some(&(_, k, _)) = env.iter().rev().find(|(i, _, _)| *i == n.name) {
+                if let Some(k) = bound(env, &n.name) {
                     ExprKind::Number(k as f64)
                 } else if let Some(fam) = self.families.get(&n.name).copied() {
                     let d = Diagnostic::new(
@@ -938,8 +954,8 @@ impl Unroller {
         }
         let other = match only {
             None => None,
-            Some((cmp, i)) => match env.iter().rev().find(|(n, _, _)| *n == i.name) {
-                Some(&(_, v, _)) => Some((*cmp, v)),
+            Some((cmp, i)) => match bound(env, &i.name) {
+                Some(v) => Some((*cmp, v)),
                 None => {
                     let d = Diagnostic::new(
                         ErrorKind::UnknownName,
@@ -1131,6 +1147,18 @@ mod tests {
             let e = errors(&format!("{HEAD}{body}\n"));
             assert!(e.contains(want), "{body:?}:\n{e}");
         }
+    }
+
+    #[test]
+    fn a_members_name_gives_its_family() {
+        assert_eq!(
+            super::family_of(&super::member_name("eta", 12)),
+            Some("eta")
+        );
+        assert_eq!(super::family_of("grain_growth_3"), Some("grain_growth"));
+        assert_eq!(super::family_of("eta_x"), None);
+        assert_eq!(super::family_of("_1"), None);
+        assert_eq!(super::family_of("eta_"), None);
     }
 
     #[test]

@@ -89,11 +89,7 @@ pub fn apply_numbers(
                 .params
                 .iter()
                 .map(|p| p.name)
-                .filter(|p| {
-                    p.strip_prefix(name.as_str())
-                        .and_then(|r| r.strip_prefix('_'))
-                        .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
-                })
+                .filter(|p| stagger_dsl::family::family_of(p) == Some(name.as_str()))
                 .collect();
             let family = match members.as_slice() {
                 [first, .., last] => format!(

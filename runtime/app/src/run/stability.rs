@@ -4,17 +4,12 @@
 
 use super::limits;
 use crate::scene::{Scene, Setup};
+use stagger_dsl::family::family_of;
 use stagger_runtime::Real;
 use std::path::Path;
 
 /// The heading of the derived limits in `stability.txt`.
 pub const DERIVED: &str = "stability (derived from the model file at the initial state)";
-
-/// The family a field's name is a member of (`eta_3` of `eta`), if it is one.
-fn family_of(name: &str) -> Option<&str> {
-    let (stem, k) = name.rsplit_once('_')?;
-    (!stem.is_empty() && !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())).then_some(stem)
-}
 
 /// The notes of consecutive members of a family (`eta_1`, `eta_2`, ...) that
 /// say the same thing but for the member's name, as one note for all of them:
@@ -236,8 +231,5 @@ mod tests {
                 "the `u_1` update at the centre of the grid",
             ]
         );
-        assert_eq!(family_of("eta_12"), Some("eta"));
-        assert_eq!(family_of("eta_x"), None);
-        assert_eq!(family_of("_1"), None);
     }
 }

@@ -40,6 +40,9 @@ pub const BUILT_IN_CONSTANTS: [&str; 7] = ["nx", "ny", "dx", "dy", "dt", "window
 /// schedule. A constant may not take one of these names, which would hide it.
 pub const POINT_VARIABLES: [&str; 7] = ["i", "j", "x", "y", "X", "Y", "t"];
 
+/// The variables of an initial condition: [`POINT_VARIABLES`] but the time.
+pub const INITIAL_VARIABLES: [&str; 6] = ["i", "j", "x", "y", "X", "Y"];
+
 /// A parsed scene and its text, for messages.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -327,11 +330,7 @@ pub(super) fn unknown<'a>(
     let members: Vec<&str> = known
         .iter()
         .copied()
-        .filter(|k| {
-            k.strip_prefix(stem)
-                .and_then(|r| r.strip_prefix('_'))
-                .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
-        })
+        .filter(|k| stagger_dsl::family::family_of(k) == Some(stem))
         .collect();
     match members.as_slice() {
         [first, .., last] if !stem.is_empty() => d.help(format!(

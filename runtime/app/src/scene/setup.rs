@@ -39,7 +39,7 @@ impl Scene {
             model.set_param(k, *v);
         }
         let constants = self.constants();
-        let vars = ["i", "j", "x", "y", "X", "Y"];
+        let vars = super::INITIAL_VARIABLES;
         let mut errors = Vec::new();
         let mut notes = Vec::new();
         for (name, text) in &self.spec.initial {

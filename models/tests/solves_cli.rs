@@ -63,3 +63,49 @@ fn a_solve_that_cannot_converge_stops_the_run_with_exit_code_3() {
     assert!(err.contains("nothing was run"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// `models/scenes/ch4_qs_gamma350.toml` on a 60 x 31 strip for two steps. Its
+/// temperature's amplitude is scheduled from 0 at t = 0 (`gamma_max min(t / 20, 1)`)
+/// while `[params]` says 0 too; here `[params]` says 350, so an initial solve that
+/// took the scene's value instead of the schedule's would strain the strip at
+/// t = 0. Under no load the solve starts converged: no iteration, no displacement.
+#[test]
+fn the_initial_solve_takes_the_scheduled_parameters_at_t_0() {
+    let dir = tmp("solves-schedule");
+    let scene = scenes::write_edited(
+        &dir,
+        "qs.toml",
+        "ch4_qs_gamma350.toml",
+        &[
+            "grid.nx=60",
+            "grid.ny=31",
+            "constants.width=30",
+            "constants.x_front=40",
+            "params.gamma=350.0",
+            "time.t_end=0.004",
+            "output.snapshots=[0]",
+            "output.npy=[\"u.x\", \"u.y\"]",
+        ],
+    );
+    let out = dir.join("out");
+    run_ok(&scene, &out, &[]);
+    let s = summary(&out);
+    assert_eq!(s["status"], "finished");
+    // one solve, the initial one (the next is due after 2000 steps)
+    assert_eq!(s["solve"]["solves"], 1, "{}", s["solve"]);
+    assert_eq!(s["solve"]["iterations"], 0, "{}", s["solve"]);
+    let mut found = 0;
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if name.starts_with("u_") && name.ends_with("_t0.npy") {
+            let (_, values) = common::npy(&path);
+            assert!(
+                values.iter().all(|v| *v == 0.0),
+                "{name} is strained at t = 0"
+            );
+            found += 1;
+        }
+    }
+    assert_eq!(found, 2, "the snapshot at t = 0 of u.x and u.y");
+}

@@ -4,7 +4,7 @@
 
 use super::pictures::{picture_row, picture_times};
 use super::suite::{Suite, case_dir, read_case};
-use crate::analysis::path::{analyse, before_edge, regime_with_branches, turn_back};
+use crate::analysis::path::{PathSummary, analyse, before_edge, regime_with_branches, turn_back};
 use crate::io::svg::{Plot, Series};
 use std::fmt::Write;
 use std::path::Path;
@@ -23,9 +23,9 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
     );
     let _ = writeln!(
         md,
-        "| case | reported | measured regime | onset (t, x, param) | wavelength | amplitude | y range | centre y (tip; largest energy) | turns back | run |"
+        "| case | reported | measured regime | onset (t, x, param) | wavelength | amplitude | y range | centre y (tip; largest energy) | turns back | 2+ branches | tip window x | run |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut pictures = String::new();
     for case in &suite.cases {
         let name = case_dir(case);
@@ -35,7 +35,7 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
             Err(e) => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | not run ({e}) | | | | | | | |",
+                    "| {} | {} | not run ({e}) | | | | | | | | | |",
                     case.label,
                     case.reported.as_deref().unwrap_or("")
                 );
@@ -74,15 +74,11 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
         let param = case.param.as_deref().map(|n| (n, col(n)));
         let f1 = |v: Option<f64>| v.map_or("".to_string(), |v| format!("{v:.1}"));
         let cells = match &summary {
-            None => vec![
-                "tip did not move".to_string(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ],
+            None => {
+                let mut v = vec!["tip did not move".to_string()];
+                v.resize(9, String::new());
+                v
+            }
             Some(s) => {
                 let onset = s.onset.map_or("none".to_string(), |(t, x)| {
                     let p = param.as_ref().and_then(|(n, v)| {
@@ -106,6 +102,10 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
                     ),
                     back.map_or("no".to_string(), |(x, b)| {
                         format!("at x = {x:.0}, {b:.0} cells")
+                    }),
+                    branch_fraction(s, track),
+                    window_x(track, m.shift_period).map_or(String::new(), |(lo, med, hi)| {
+                        format!("{med:.0} ({lo:.0} .. {hi:.0})")
                     }),
                 ]
             }
@@ -203,4 +203,87 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
     let _ = writeln!(md, "{pictures}");
     std::fs::write(results.join("table.md"), &md).map_err(|e| format!("table.md: {e}"))?;
     Ok(md)
+}
+
+/// The share of the tip records with two or more branches, after the onset (from
+/// the tip's first move if there is none), as a percentage and a count.
+fn branch_fraction(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -> String {
+    let x0 = track.first().map_or(0.0, |p| p.1);
+    let t0 = s.onset.map(|o| o.0).unwrap_or_else(|| {
+        track
+            .iter()
+            .find(|p| p.1 > x0 + 5.0)
+            .map_or(f64::INFINITY, |p| p.0)
+    });
+    let after: Vec<_> = track.iter().filter(|p| p.0 >= t0).collect();
+    if after.is_empty() {
+        return String::new();
+    }
+    let branched = after.iter().filter(|p| p.3 >= 2).count();
+    format!(
+        "{:.0}% ({branched} of {})",
+        100.0 * branched as f64 / after.len() as f64,
+        after.len()
+    )
+}
+
+/// Where the running tip sits in the moving window: the tenth, median and
+/// ninetieth percentiles of its x less the columns shifted (`t / period` whole
+/// shifts), over the records after it first moved 5 cells. None without a window.
+fn window_x(track: &[(f64, f64, f64, usize)], period: Option<f64>) -> Option<(f64, f64, f64)> {
+    let period = period?;
+    let x0 = track.first()?.1;
+    let start = track.iter().position(|p| p.1 > x0 + 5.0)?;
+    let mut v: Vec<f64> = track[start..]
+        .iter()
+        .map(|p| p.1 - (p.0 / period + 1e-9).floor())
+        .collect();
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    Some((at(0.1), at(0.5), at(0.9)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tip that keeps pace with a window shifting every 4 time units sits at one
+    /// window x; the start (the first 5 cells) is left out.
+    #[test]
+    fn a_tip_keeping_pace_with_the_window_has_one_window_x() {
+        let mut track: Vec<(f64, f64, f64, usize)> =
+            (0..10).map(|k| (k as f64, 290.0, 100.0, 1)).collect();
+        // from t = 10 on, 300 + 0.25 t in material coordinates: window x 300 + ...
+        track.extend((10..400).map(|k| {
+            let t = k as f64;
+            (t, 300.0 + t / 4.0, 100.0, 1)
+        }));
+        let (lo, med, hi) = window_x(&track, Some(4.0)).unwrap();
+        // t / 4 less its whole part: between 0 and 0.75 columns ahead
+        assert!((300.0..=300.75).contains(&lo), "{lo}");
+        assert!((300.0..=300.75).contains(&med), "{med}");
+        assert!((300.0..=300.75).contains(&hi), "{hi}");
+        assert_eq!(window_x(&track, None), None);
+    }
+
+    #[test]
+    fn the_branch_share_counts_the_records_after_the_onset() {
+        let track: Vec<(f64, f64, f64, usize)> = (0..100)
+            .map(|k| {
+                (
+                    k as f64,
+                    300.0 + k as f64,
+                    100.0,
+                    if k >= 75 { 2 } else { 1 },
+                )
+            })
+            .collect();
+        let s = analyse(&track.iter().map(|p| (p.0, p.1, p.2)).collect::<Vec<_>>()).unwrap();
+        let mut with_onset = s.clone();
+        with_onset.onset = Some((50.0, 350.0));
+        assert_eq!(branch_fraction(&with_onset, &track), "50% (25 of 50)");
+        with_onset.onset = None;
+        // no onset: from the first record 5 cells past the start (t = 6)
+        assert_eq!(branch_fraction(&with_onset, &track), "27% (25 of 94)");
+    }
 }

@@ -139,6 +139,9 @@ pub struct Measured {
     pub dx: f64,
     /// Whether a moving window ran (then there is no far edge).
     pub window: bool,
+    /// The time between two shifts of the window (the final time over the
+    /// shifts), if it moved.
+    pub shift_period: Option<f64>,
 }
 
 /// Reads what a finished case wrote into its folder: `tip.csv` and `summary.json`.
@@ -193,6 +196,13 @@ pub fn read_case(dir: &Path) -> Result<Measured, String> {
         // Older summaries lack dx; the chapter-3 and -4 grids have 0.2.
         dx: summary["dx"].as_f64().unwrap_or(0.2),
         window: summary["window_shifts"].as_u64().unwrap_or(0) > 0,
+        shift_period: match (
+            summary["window_shifts"].as_u64(),
+            summary["final_time"].as_f64(),
+        ) {
+            (Some(n), Some(t)) if n > 0 && t > 0.0 => Some(t / n as f64),
+            _ => None,
+        },
     })
 }
 

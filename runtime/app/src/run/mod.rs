@@ -123,8 +123,12 @@ pub fn run<T: Real>(
     let started = Instant::now();
     let mut solves = solves::Solves::new(&*setup.model, &scene.spec.solve);
     if opts.resume.is_none() {
-        // The initial state has its fields at equilibrium, as every later one.
+        // The initial state has its fields at equilibrium, as every later one, under
+        // the scheduled parameters' values at t = 0 (not the scene's [params]).
         if solves.any_at(false) {
+            for s in &schedule {
+                setup.model.set_param(s.param, s.value.eval(&[0.0]));
+            }
             setup.boundaries.apply(&mut *setup.model);
             solves
                 .solve(

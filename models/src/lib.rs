@@ -1,7 +1,8 @@
 //! The shipped models: `fracture.pf` (the thesis' phase-field crack model) compiled
 //! by the macro, the stability limits of its explicit scheme, and a hand-written
 //! kernel of the same scheme for tests and benchmarks; `antiplane.pf` and
-//! `fracture_static.pf` (the same phase field with the elasticity at equilibrium),
+//! `fracture_static.pf` and `fracture_quasistatic.pf` (the same phase field with the
+//! elasticity at equilibrium, as a force balance and as an energy minimum),
 //! `at2.pf` (quasi-static AT2 fracture), and the variants beyond fracture:
 //! `allen_cahn.pf`, `cahn_hilliard.pf`, `karma_rappel.pf`, `kobayashi.pf`, `grain_growth.pf`, `precipitate.pf`.
 
@@ -18,6 +19,8 @@ stagger_macros::model!("antiplane.pf");
 
 // Chapter 2's model with the elasticity at equilibrium (models/fracture_static.pf).
 stagger_macros::model!("fracture_static.pf");
+// The same with the elasticity at the minimum of its energy (models/fracture_quasistatic.pf).
+stagger_macros::model!("fracture_quasistatic.pf");
 
 // Quasi-static AT2 fracture (models/at2.pf).
 stagger_macros::model!("at2.pf");
@@ -51,6 +54,7 @@ pub fn entries() -> Vec<ModelEntry> {
         },
         stagger_app::model_entry!(antiplane),
         stagger_app::model_entry!(fracture_static),
+        stagger_app::model_entry!(fracture_quasistatic),
         stagger_app::model_entry!(at2),
         stagger_app::model_entry!(allen_cahn),
         stagger_app::model_entry!(cahn_hilliard),

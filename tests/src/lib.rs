@@ -26,6 +26,7 @@ stagger_macros::model!("tests/fixtures/models/elastic_plate.pf");
 stagger_macros::model!("tests/fixtures/models/elastic_plate_energy.pf");
 stagger_macros::model!("tests/fixtures/models/gradient_energy.pf");
 stagger_macros::model!("models/fracture_static.pf");
+stagger_macros::model!("models/fracture_quasistatic.pf");
 stagger_macros::model!("tests/fixtures/models/poisson.pf");
 stagger_macros::model!("tests/fixtures/models/implicit_diffusion.pf");
 stagger_macros::model!("tests/fixtures/models/crank_nicolson_diffusion.pf");

@@ -14,7 +14,8 @@ use stagger_tests::harness::{
     ODD_MIRROR, Reference, Rng, max_diff, periodic, randomize, rules_for,
 };
 use stagger_tests::{
-    elastic_plate, elastic_plate_energy, fracture_static, gradient_energy, poisson,
+    elastic_plate, elastic_plate_energy, fracture_quasistatic, fracture_static, gradient_energy,
+    poisson,
 };
 use std::f64::consts::PI;
 
@@ -94,6 +95,13 @@ fn solve_kernels_match_interpreter_bitwise() {
         let switches: Vec<bool> = (0..3).map(|k| bits & (1 << k) != 0).collect();
         let m = fracture_static::build::<f64>(square, &switches);
         assert_kernels_bitwise(&*m, fracture_static::SOURCE, &|name| match name {
+            "phi" => (0.0, 1.0),
+            "dT" => (0.0, 0.01),
+            _ => (-0.05, 0.05),
+        });
+        // the same model as the minimum of its energy
+        let m = fracture_quasistatic::build::<f64>(square, &switches);
+        assert_kernels_bitwise(&*m, fracture_quasistatic::SOURCE, &|name| match name {
             "phi" => (0.0, 1.0),
             "dT" => (0.0, 0.01),
             _ => (-0.05, 0.05),
@@ -578,7 +586,9 @@ fn asymmetry(model: &dyn Model<f64>) -> f64 {
 /// strain), so conjugate gradients takes it; the quasi-static fracture model's is
 /// not where the phase field varies: its stress `avg(g(phi)) avg(sigma)` is a
 /// product of edge averages (eqs 2.2.9-2.2.16), which is why its model file
-/// solves `by bicgstab`.
+/// solves `by bicgstab`. The same model written as the minimum of its energy
+/// (`models/fracture_quasistatic.pf`) has a symmetric operator at any phase field:
+/// conjugate gradients.
 #[test]
 fn operator_symmetry_decides_the_method() {
     let grid = Grid::new(16, 12, 0.2, 0.2);
@@ -594,8 +604,21 @@ fn operator_symmetry_decides_the_method() {
         }
     });
     let fracture_gap = asymmetry(&*fracture);
+    let mut minimum = fracture_quasistatic::build::<f64>(grid, &[false, true, false]);
+    randomize(&mut *minimum, &mut Rng::new(3), &|name| {
+        if name == "phi" {
+            (0.0, 1.0)
+        } else {
+            (0.0, 0.0)
+        }
+    });
+    let minimum_gap = asymmetry(&*minimum);
     eprintln!(
-        "asymmetry |y.Ax - x.Ay| / |y.Ax|: plate {plate_gap:.2e}, quasi-static fracture {fracture_gap:.2e}"
+        "asymmetry |y.Ax - x.Ay| / |y.Ax|: plate {plate_gap:.2e}, quasi-static fracture {fracture_gap:.2e}, as a minimum {minimum_gap:.2e}"
+    );
+    assert!(
+        minimum_gap < 1e-12,
+        "the energy minimum's operator asymmetric by {minimum_gap:e}"
     );
     // Round-off of sums of about 2e3 terms of order one.
     assert!(

@@ -10,8 +10,9 @@ whose phase-field tip y is more than 2 cells off the median of the records 20 to
 100 time units before it (a straight crack that drifts slowly is not an onset);
 the first record with two or more branches; and the load alpha * gamma at each
 (the load range is that of t >= 20, after the start-up's rise). Prints a markdown table; with --svg, draws one bar per run
-along alpha * gamma: straight up to the onset, then leaving its row until the
-first fork, then forked, with the thesis' three cases marked at alpha = 0.25.
+along alpha * gamma (70 to 200; loads beyond sit at the edge): straight up to the
+onset, then off its row until the first fork, then forked, with the thesis' three
+cases marked at alpha = 0.25.
 """
 import csv
 import statistics
@@ -23,6 +24,10 @@ THESIS = [(0.25 * 350, "350 straight"), (0.25 * 464, "464 onset"), (0.25 * 545, 
 
 def measure(label, alpha, folder):
     rows = [r for r in csv.DictReader(open(f"{folder}/tip.csv")) if r["x_tip"]]
+    if not rows:
+        sys.exit(f"{folder}/tip.csv: no tip records")
+    if "gamma" not in rows[0]:
+        sys.exit(f"{folder}/tip.csv: no gamma column (a scene without a gamma schedule)")
     t = [float(r["t"]) for r in rows]
     x = [float(r["x_tip"]) for r in rows]
     y = [float(r["y_tip"]) for r in rows]
@@ -52,7 +57,7 @@ def measure(label, alpha, folder):
 
 def table(runs):
     lines = [
-        "| run | alpha | load alpha gamma | row y (first 100 time units) | straight up to | leaves its row (t, x, alpha gamma) | first fork (t, x, alpha gamma) |",
+        "| run | alpha | load alpha gamma | row y (100 time units after the tip moved) | straight up to | leaves its row (t, x, alpha gamma) | first fork (t, x, alpha gamma) |",
         "|---|---|---|---|---|---|---|",
     ]
     for m in runs:
@@ -84,14 +89,15 @@ def svg(runs, path):
         a, z = m["load"]
         if m["row"] is None:
             continue
-        on = m["onset"][2] if m["onset"] else z
         fk = m["fork"][2] if m["fork"] else z
-        segs = [(a, on, "#3a3"), (on, max(on, fk), "#e90"), (max(on, fk), z, "#d22")]
+        # a fork without (or before) leaving the row ends the straight part itself
+        on = min(m["onset"][2], fk) if m["onset"] else fk
+        segs = [(a, on, "#3a3"), (on, fk, "#e90"), (fk, z, "#d22")]
         for s, e, c in segs:
             if e > s:
                 out.append(f'<rect x="{sx(s):.1f}" y="{yb + 3}" width="{sx(e) - sx(s):.1f}" height="{bar - 6}" fill="{c}"/>')
         if abs(z - a) < 1e-9:  # a constant load: a mark
-            c = "#3a3" if m["onset"] is None else ("#e90" if m["fork"] is None else "#d22")
+            c = "#d22" if m["fork"] else ("#e90" if m["onset"] else "#3a3")
             out.append(f'<rect x="{sx(a) - 3:.1f}" y="{yb + 3}" width="6" height="{bar - 6}" fill="{c}"/>')
     base = top + bar * len(runs) + 5
     for v in range(int(lo), int(hi) + 1, 10):
@@ -108,11 +114,15 @@ def main(args):
     path = None
     if "--svg" in args:
         k = args.index("--svg")
+        if k + 1 >= len(args):
+            sys.exit("--svg takes a file name")
         path = args[k + 1]
         args = args[:k] + args[k + 2 :]
     runs = []
     for a in args:
-        label, alpha, folder = a.split(":", 2)
+        if a.count(":") < 2:
+            sys.exit(f"{a}: expected LABEL:ALPHA:RUN_DIR")
+        label, alpha, folder = a.rsplit(":", 2)
         runs.append(measure(label, float(alpha), folder))
     if not runs:
         sys.exit("usage: regime.py LABEL:ALPHA:RUN_DIR ... [--svg FILE]")

@@ -361,6 +361,19 @@ fn set_reaches_any_scene_key() {
     let stem = scene.file_stem().unwrap().to_string_lossy().into_owned();
     let edited = std::fs::read_to_string(out.join(format!("{stem}.edited.toml"))).unwrap();
     assert!(edited.contains("nx = 120"), "{edited}");
+    // The constant set by name is applied to the loaded scene, not to this text:
+    // the file's first line and the summary say it ran.
+    let first = edited.lines().next().unwrap();
+    assert!(
+        first.contains("--set grid.nx=120") && first.contains("--set eta=7"),
+        "{first}"
+    );
+    assert_eq!(
+        s["sets"],
+        serde_json::json!([["eta", 7.0]]),
+        "{}",
+        s["sets"]
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

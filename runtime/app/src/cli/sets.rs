@@ -32,7 +32,7 @@ impl Sets {
         if self.edits.is_empty() {
             return Ok(scene.to_path_buf());
         }
-        let (file, added) = edit::write(scene, &self.edits, out).map_err(|e| {
+        let (file, added) = edit::write(scene, &self.edits, &self.numbers, out).map_err(|e| {
             eprintln!("error: {e}");
             2
         })?;

@@ -467,6 +467,7 @@ fn finish<T: Real>(
             .zip(setup.model.params())
             .map(|(p, v)| (p.name.to_string(), v))
             .collect(),
+        sets: opts.provenance.sets.clone(),
         nx: grid.nx,
         ny: grid.ny,
         dx: grid.dx,

@@ -17,6 +17,9 @@ pub struct Summary {
     pub switches: Vec<(String, bool)>,
     /// Every parameter as the run used it.
     pub params: Vec<(String, f64)>,
+    /// The `--set NAME=VALUE` numbers the run applied (constants of the scene and
+    /// parameters, in order): with `params` and the scene file, what ran.
+    pub sets: Vec<(String, f64)>,
     /// Cells along x.
     pub nx: usize,
     /// Cells along y.

@@ -91,11 +91,14 @@ pub fn apply(name: &str, text: &str, edits: &[String]) -> Result<Edited, String>
 /// Applies `edits` to the scene file `path` and writes the edited scene as
 /// `<stem>.edited.toml` into the run's folder (`out`; without it `out/`): that
 /// file is what runs and what checkpoints store. Two runs of one scene with
-/// different edits never share the file. Returns the file and the keys the edits
-/// added ([`Edited::added`]).
+/// different edits never share the file. Its first line names the scene and every
+/// `--set` of the command, the `numbers` (constants and parameters, applied to the
+/// loaded scene, not to this text) included. Returns the file and the keys the
+/// edits added ([`Edited::added`]).
 pub fn write(
     path: &Path,
     edits: &[String],
+    numbers: &[(String, f64)],
     out: Option<&Path>,
 ) -> Result<(PathBuf, Vec<String>), String> {
     let text = std::fs::read_to_string(path)
@@ -107,9 +110,11 @@ pub fn write(
     let dir = out.unwrap_or(Path::new("out"));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let file = dir.join(format!("{stem}.edited.toml"));
+    let mut all: Vec<String> = edits.to_vec();
+    all.extend(numbers.iter().map(|(k, v)| format!("{k}={v}")));
     std::fs::write(
         &file,
-        format!("# {}\n{}", edited_name(path, edits), edited.text),
+        format!("# {}\n{}", edited_name(path, &all), edited.text),
     )
     .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     Ok((file, edited.added))

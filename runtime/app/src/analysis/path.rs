@@ -245,17 +245,22 @@ pub fn turn_back(track: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
 /// tracker then jumps between them, and the y "oscillation" is not one path) in
 /// at least a tenth of the samples after the onset.
 pub fn regime_with_branches(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -> String {
-    let t0 = s.onset.map_or(f64::INFINITY, |o| o.0);
-    let after: Vec<_> = track.iter().filter(|p| p.0 >= t0).collect();
-    let branched = after.iter().filter(|p| p.3 >= 2).count();
-    if !after.is_empty() && branched * 10 >= after.len() {
+    let (branched, after) = branched_from(track, s.onset.map_or(f64::INFINITY, |o| o.0));
+    if after > 0 && branched * 10 >= after {
         format!(
             "branched ({}% of the samples after the onset have 2+ branches)",
-            100 * branched / after.len()
+            100 * branched / after
         )
     } else {
         s.regime.to_string()
     }
+}
+
+/// Of the tip records from time `t0` on: how many have two or more branches, and
+/// how many there are.
+pub fn branched_from(track: &[(f64, f64, f64, usize)], t0: f64) -> (usize, usize) {
+    let after = track.iter().filter(|p| p.0 >= t0);
+    (after.clone().filter(|p| p.3 >= 2).count(), after.count())
 }
 
 #[cfg(test)]

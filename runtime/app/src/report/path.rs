@@ -4,7 +4,9 @@
 
 use super::pictures::{picture_row, picture_times};
 use super::suite::{Suite, case_dir, read_case};
-use crate::analysis::path::{PathSummary, analyse, before_edge, regime_with_branches, turn_back};
+use crate::analysis::path::{
+    PathSummary, analyse, before_edge, branched_from, regime_with_branches, turn_back,
+};
 use crate::io::svg::{Plot, Series};
 use std::fmt::Write;
 use std::path::Path;
@@ -208,23 +210,25 @@ pub fn report(suite: &Suite, out: &Path, results: &Path, command: &str) -> Resul
 /// The share of the tip records with two or more branches, after the onset (from
 /// the tip's first move if there is none), as a percentage and a count.
 fn branch_fraction(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -> String {
-    let x0 = track.first().map_or(0.0, |p| p.1);
-    let t0 = s.onset.map(|o| o.0).unwrap_or_else(|| {
-        track
-            .iter()
-            .find(|p| p.1 > x0 + 5.0)
-            .map_or(f64::INFINITY, |p| p.0)
-    });
-    let after: Vec<_> = track.iter().filter(|p| p.0 >= t0).collect();
-    if after.is_empty() {
+    let t0 = match s.onset {
+        Some(o) => o.0,
+        None => first_move(track).map_or(f64::INFINITY, |k| track[k].0),
+    };
+    let (branched, after) = branched_from(track, t0);
+    if after == 0 {
         return String::new();
     }
-    let branched = after.iter().filter(|p| p.3 >= 2).count();
     format!(
-        "{:.0}% ({branched} of {})",
-        100.0 * branched as f64 / after.len() as f64,
-        after.len()
+        "{:.0}% ({branched} of {after})",
+        100.0 * branched as f64 / after as f64
     )
+}
+
+/// The first tip record more than 5 cells past the first one: where the tip has
+/// started to move.
+fn first_move(track: &[(f64, f64, f64, usize)]) -> Option<usize> {
+    let x0 = track.first()?.1;
+    track.iter().position(|p| p.1 > x0 + 5.0)
 }
 
 /// Where the running tip sits in the moving window: the tenth, median and
@@ -232,9 +236,7 @@ fn branch_fraction(s: &PathSummary, track: &[(f64, f64, f64, usize)]) -> String 
 /// shifts), over the records after it first moved 5 cells. None without a window.
 fn window_x(track: &[(f64, f64, f64, usize)], period: Option<f64>) -> Option<(f64, f64, f64)> {
     let period = period?;
-    let x0 = track.first()?.1;
-    let start = track.iter().position(|p| p.1 > x0 + 5.0)?;
-    let mut v: Vec<f64> = track[start..]
+    let mut v: Vec<f64> = track[first_move(track)?..]
         .iter()
         .map(|p| p.1 - (p.0 / period + 1e-9).floor())
         .collect();

@@ -126,9 +126,7 @@ pub fn run<T: Real>(
         // The initial state has its fields at equilibrium, as every later one, under
         // the scheduled parameters' values at t = 0 (not the scene's [params]).
         if solves.any_at(false) {
-            for s in &schedule {
-                setup.model.set_param(s.param, s.value.eval(&[0.0]));
-            }
+            set_scheduled(&mut *setup.model, &schedule, 0.0);
             setup.boundaries.apply(&mut *setup.model);
             solves
                 .solve(
@@ -226,6 +224,17 @@ fn resume<T: Real>(
     Ok(())
 }
 
+/// Sets every scheduled parameter to its schedule's value at `t`.
+fn set_scheduled<T: Real>(
+    model: &mut dyn stagger_runtime::Model<T>,
+    schedule: &[crate::scene::Scheduled],
+    t: f64,
+) {
+    for s in schedule {
+        model.set_param(s.param, s.value.eval(&[t]));
+    }
+}
+
 /// Steps from `clock.done` to the end: the schedule, the boundary fill, the
 /// solves and the step, the window, the watchdog, the outputs, the checkpoints,
 /// the stop.
@@ -297,9 +306,7 @@ fn time_loop<T: Real>(
             ));
             break;
         }
-        for s in schedule {
-            setup.model.set_param(s.param, s.value.eval(&[t]));
-        }
+        set_scheduled(&mut *setup.model, schedule, t);
         // Noise first, so that the boundary rules fill its halo.
         stagger_runtime::noise::draw(&mut *setup.model, spec.noise.seed, n);
         setup.boundaries.apply(&mut *setup.model);
